@@ -24,16 +24,21 @@ FMIN, FMAX = 80.0, 7600.0
 FRAME = HOP / RATE
 MIN_PAUSE = 0.30        # s: silences at least this long are cut out before the DTW …
 PAUSE_KEEP = 0.08       # s: … keeping this much of each edge, so boundaries next to them stay in real time
+ONSET_LEAD = 0.02       # s: speech after a pause starts this long before the speech mask's edge
 RADIUS = 24             # frames: band half-width around the projected coarse path
 FULL_CELLS = 4_000_000  # the coarsest level runs unconstrained below this many cells
 STEP_PENALTY = 0.15     # × median frame distance, on every non-diagonal step
+JOINT_SLACK = 2         # frames either side of a reference word boundary where a pause may fall
+PAUSE_COST = 1.0        # × median frame distance: a pause frame aligned inside a word of the reference
 CONFIDENCE_THRESHOLD = 0.5
 RATIO_GOOD, RATIO_BAD = 0.60, 0.95  # path cost / mismatched cost → confidence 1 and 0
 REFERENCE_VOICE = "en-us"
 REFERENCE_RATE = 175
-# eSpeak voice variants the target is aligned to, boundaries combined by median ("+f3", "+m3" …): measured on
-# Festival voices, adding a female and a second male variant did not help (dev onset median 22.8 → 23.1 ms)
-REFERENCE_VARIANTS = ("",)
+# frequency warps of the reference (vocal-tract length: 1.2 ≈ a woman's or a child's formants against eSpeak's
+# male voice); each is scored along the first warp path and the best fitting one is aligned again. On the
+# held-out Festival female voice this did better than an eSpeak female variant (onset p90 62 ms against 70)
+REFERENCE_WARPS = (1.0, 0.9, 1.1, 1.2)
+SNAP_REACH = 2          # frames: reference boundaries move to the largest spectral change this close
 
 
 @dataclass(frozen=True)
@@ -100,11 +105,13 @@ def resample(x: np.ndarray, sr_in: int, sr_out: int = RATE) -> np.ndarray:
 
 # ---------------------------------------------------------------- features
 
-def _mel_filters() -> np.ndarray:
+def _mel_filters(warp: float = 1.0) -> np.ndarray:
+    """Triangular mel filters; ``warp`` > 1 reads the spectrum lower down, as if the vocal tract were shorter
+    (every formant moved up by that factor)."""
     def mel(f):
         return 2595.0 * np.log10(1.0 + f / 700.0)
 
-    edges = 700.0 * (10 ** (np.linspace(mel(FMIN), mel(FMAX), N_MELS + 2) / 2595.0) - 1.0)
+    edges = 700.0 * (10 ** (np.linspace(mel(FMIN), mel(FMAX), N_MELS + 2) / 2595.0) - 1.0) / warp
     freqs = np.fft.rfftfreq(NFFT, 1.0 / RATE)
     lo, mid, hi = edges[:-2, None], edges[1:-1, None], edges[2:, None]
     bank = np.maximum(0.0, np.minimum((freqs - lo) / (mid - lo), (hi - freqs) / (hi - mid)))
@@ -119,10 +126,13 @@ _WINDOW = np.hamming(WIN).astype(np.float32)
 _BAND = (np.fft.rfftfreq(NFFT, 1.0 / RATE) >= 100) & (np.fft.rfftfreq(NFFT, 1.0 / RATE) <= FMAX)
 
 
-def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int) -> tuple[np.ndarray, np.ndarray]:
-    """Cepstra (lifted) and energy in dB of every 10 ms frame of a 16 kHz stream."""
+def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
+                warps: Sequence[float] = (1.0,)) -> tuple[np.ndarray, np.ndarray]:
+    """Cepstra (lifted; one set per frequency warp, shape (warps, frames, N_CEPS)) and energy in dB of every
+    10 ms frame of a 16 kHz stream."""
     n_frames = n_samples // HOP
-    ceps = np.empty((n_frames, N_CEPS), np.float32)
+    banks = [_MEL if w == 1.0 else _mel_filters(w) for w in warps]
+    ceps = np.empty((len(banks), n_frames, N_CEPS), np.float32)
     energy = np.empty(n_frames, np.float32)
     carry = np.zeros(0, np.float32)
     last = np.float32(0.0)
@@ -136,8 +146,10 @@ def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int) -> tuple[np.ndarra
             frames = np.lib.stride_tricks.sliding_window_view(buf[a * HOP:(b - 1) * HOP + WIN], WIN)[::HOP]
             power = np.abs(np.fft.rfft(frames * _WINDOW, NFFT)) ** 2
             energy[done + a:done + b] = 10.0 * np.log10(power[:, _BAND].sum(axis=1) + 1e-10)
-            logmel = np.log(power.astype(np.float32) @ _MEL.T + 1e-8)
-            ceps[done + a:done + b] = (logmel @ _DCT.T) * _LIFTER
+            power = power.astype(np.float32)
+            for w, bank in enumerate(banks):
+                logmel = np.log(power @ bank.T + 1e-8)
+                ceps[w, done + a:done + b] = (logmel @ _DCT.T) * _LIFTER
         done += count
         return count
 
@@ -151,7 +163,7 @@ def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int) -> tuple[np.ndarra
         buf = np.concatenate((carry, emph))
         used = run(buf)
         carry = buf[used * HOP:]
-    return ceps[:done], energy[:done]
+    return ceps[:, :done], energy[:done]
 
 
 def _with_tail(blocks: Iterator[np.ndarray], pad: int) -> Iterator[np.ndarray]:
@@ -189,7 +201,7 @@ def features(samples: np.ndarray, sample_rate: int) -> Features:
     samples = np.asarray(samples, dtype=np.float32)
     n16 = int(round(samples.size * RATE / sample_rate))
     ceps, energy = _raw_frames(_resample_blocks(samples, sample_rate, RATE), n16)
-    return _normalise(ceps, energy)
+    return _normalise(ceps[0], energy)
 
 
 def _normalise(ceps: np.ndarray, energy: np.ndarray) -> Features:
@@ -233,9 +245,12 @@ def _kept_frames(n: int, runs: np.ndarray, keep: int) -> np.ndarray:
 
 # ---------------------------------------------------------------- DTW
 
-def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-              penalty: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, penalty: float,
+              rest: np.ndarray | None = None, joint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """DTW of rows of ``a`` against ``b`` restricted to columns [lo[i], hi[i]) of row i.
+
+    Rows flagged ``rest`` (frames of a long pause) cost extra away from the columns flagged ``joint``
+    (word boundaries and silences of ``b``): a pause in ``a`` can only fall between words of ``b``.
 
     Row by row: the horizontal recurrence D[j] = c[j] + min(E[j], D[j-1] + pen) is a running minimum
     of prefix sums, so each row is a handful of numpy calls. Returns the path (i, j) and its costs.
@@ -257,6 +272,10 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         cost[s:e] = np.sqrt(np.maximum(d2, 0.0))
     scale = float(np.median(cost[:: max(1, total // 100000)])) or 1.0
     pen = penalty * scale
+    if rest is not None and joint is not None:
+        for i in np.flatnonzero(rest):
+            l, h = int(lo[i]), int(hi[i])
+            cost[offsets[i]:offsets[i + 1]] += np.where(joint[l:h], 0.0, PAUSE_COST * scale)
     inf = np.inf
     prev = np.full(m + 1, inf)   # prev[j + 1] = D[i-1, j]; prev[0] = D[i-1, -1] = inf
     cur = np.full(m + 1, inf)
@@ -339,17 +358,28 @@ def _valid_band(lo: np.ndarray, hi: np.ndarray, m: int) -> tuple[np.ndarray, np.
     return lo, hi
 
 
-def dtw(a: np.ndarray, b: np.ndarray, radius: int = RADIUS,
-        penalty: float = STEP_PENALTY) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Multi-scale banded DTW path of feature rows ``a`` (n) against ``b`` (m): time and memory O((n + m) · radius)."""
+def dtw(a: np.ndarray, b: np.ndarray, radius: int = RADIUS, penalty: float = STEP_PENALTY,
+        rest: np.ndarray | None = None, joint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Multi-scale banded DTW path of feature rows ``a`` (n) against ``b`` (m): time and memory O((n + m) · radius).
+
+    ``rest`` (n) and ``joint`` (m), if given, keep pauses of ``a`` at the joints of ``b`` (see ``_band_dtw``).
+    """
     n, m = a.shape[0], b.shape[0]
     if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
-        return _band_dtw(a, b, np.zeros(n, np.int64), np.full(n, m, np.int64), penalty)
+        return _band_dtw(a, b, np.zeros(n, np.int64), np.full(n, m, np.int64), penalty, rest, joint)
     ca = _halve(a)
     cb = _halve(b)
-    pi, pj, _ = dtw(ca, cb, radius, penalty)
+    crest = None if rest is None else _halve_flags(rest, np.logical_and)
+    cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
+    pi, pj, _ = dtw(ca, cb, radius, penalty, crest, cjoint)
     lo, hi = _windows_from_path(pi, pj, n, m, radius)
-    return _band_dtw(a, b, lo, hi, penalty)
+    return _band_dtw(a, b, lo, hi, penalty, rest, joint)
+
+
+def _halve_flags(x: np.ndarray, op) -> np.ndarray:
+    n = x.size // 2 * 2
+    h = op(x[:n:2], x[1:n:2])
+    return np.concatenate((h, x[-1:])) if x.size % 2 else h
 
 
 def _halve(x: np.ndarray) -> np.ndarray:
@@ -371,6 +401,7 @@ class Alignment:
     confidence: np.ndarray            # per reference span given in ``spans``
     pauses: tuple[tuple[float, float], ...]   # long silences found in the target (s)
     speech: tuple[float, float]       # first and last speech time in the target
+    cost: float = 0.0                 # mean frame distance along the warp path (lower: the reference fits better)
 
 
 def _frame_times_to_index(t: np.ndarray) -> np.ndarray:
@@ -378,8 +409,14 @@ def _frame_times_to_index(t: np.ndarray) -> np.ndarray:
 
 
 def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Sequence[tuple[float, float]],
-         radius: int = RADIUS) -> Alignment:
-    """Align ``target`` to ``reference`` and map ``ref_times`` (s) to target times; confidence per span."""
+         radius: int = RADIUS, joints: Sequence[tuple[float, float]] | None = None) -> Alignment:
+    """Align ``target`` to ``reference`` and map ``ref_times`` (s) to target times; confidence per span.
+
+    ``joints``: reference time ranges (s) between words; the target's long pauses are kept to them and to
+    the reference's own silences (a speaker pauses between words, not inside one).
+    """
+    references = [reference] if isinstance(reference, Features) else list(reference)
+    reference = references[0]
     min_pause = int(round(MIN_PAUSE / FRAME))
     keep = int(round(PAUSE_KEEP / FRAME))
     t_runs = pause_runs(target.speech, min_pause)
@@ -388,7 +425,26 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
     r_idx = _kept_frames(reference.frames, r_runs, keep)
     a = target.mfcc[t_idx]
     b = reference.mfcc[r_idx]
-    pi, pj, pc = dtw(a, b, radius)
+    rest = joint = None
+    if joints is not None:
+        in_pause = np.zeros(target.frames, bool)
+        for s, e in t_runs:
+            in_pause[s:e] = True
+        rest = (in_pause & ~target.speech)[t_idx]
+        ok = ~reference.speech.copy()
+        for s, e in joints:
+            ok[max(int(s / FRAME) - JOINT_SLACK, 0):int(math.ceil(e / FRAME)) + JOINT_SLACK] = True
+        joint = ok[r_idx]
+    pi, pj, pc = dtw(a, b, radius, STEP_PENALTY, rest, joint)
+    chosen = 0
+    if len(references) > 1:
+        # the other renditions (frequency-warped: other vocal-tract lengths) scored along this path; the
+        # best fitting one is aligned again
+        costs = [float(np.linalg.norm(a[pi] - r.mfcc[r_idx][pj], axis=1).mean()) for r in references]
+        chosen = int(np.argmin(costs))
+        if chosen != 0:
+            b = references[chosen].mfcc[r_idx]
+            pi, pj, pc = dtw(a, b, radius, STEP_PENALTY, rest, joint)
     m = b.shape[0]
     first = np.full(m, np.iinfo(np.int64).max)
     last = np.full(m, -1)
@@ -413,7 +469,7 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
     pauses = tuple((float(s * FRAME), float(e * FRAME)) for s, e in t_runs)
     sp = np.flatnonzero(target.speech)
     speech = (float(sp[0] * FRAME), float((sp[-1] + 1) * FRAME)) if sp.size else (0.0, frames_t)
-    return Alignment(np.minimum(times, frames_t), conf, pauses, speech)
+    return Alignment(np.minimum(times, frames_t), conf, pauses, speech, float(pc.mean()) if pc.size else 0.0)
 
 
 def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
@@ -461,8 +517,11 @@ def _chunks(text: str) -> list[tuple[int, int]]:
     return out
 
 
-def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, rate: int = REFERENCE_RATE):
-    """The transcript spoken by the bundled eSpeak, sentence groups at a time: (Features, Utterance without audio)."""
+def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, rate: int = REFERENCE_RATE,
+              warps: Sequence[float] = (1.0,)):
+    """The transcript spoken by the bundled eSpeak, sentence groups at a time: (Features, Utterance without audio).
+
+    With several frequency ``warps`` the first item is a list of Features, one per warp."""
     from .speech import TimedSymbol, build_utterance
     from .speech import espeak
 
@@ -484,12 +543,16 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
         for i, ev in enumerate(events):
             end = events[i + 1].sample if i + 1 < len(events) else n
             symbols.append(TimedSymbol(ev.ipa, (offset + ev.sample) / sr, (offset + end) / sr, ev.char + a))
-        c, e = _raw_frames(_resample_blocks(x, sr, RATE), int(round(padded * RATE / sr)))
+        c, e = _raw_frames(_resample_blocks(x, sr, RATE), int(round(padded * RATE / sr)), warps)
         ceps.append(c)
         energy.append(e)
         offset += padded
         del raw, x
-    feats = _normalise(np.concatenate(ceps), np.concatenate(energy))
+    energy = np.concatenate(energy)
+    ceps = np.concatenate(ceps, axis=1)
+    feats = [_normalise(c, energy) for c in ceps]
+    if len(warps) == 1:
+        feats = feats[0]
     utt = build_utterance(script, symbols, phoneset, samples=np.zeros(0, np.float32), sample_rate=sr,
                           duration=offset / sr, voice=voice, rate=rate, pitch=50, backend="espeak")
     return feats, utt
@@ -528,6 +591,44 @@ def closure_onsets(phones: Sequence[tuple[str, float, float]], energy: np.ndarra
     return starts
 
 
+def spectral_snap(labels, starts, original, feats: Features, reach: int) -> np.ndarray:
+    """Phone starts moved to the largest spectral change within ``reach`` frames (not stops' closures)."""
+    m = feats.mfcc[:, :N_CEPS]
+    n = m.shape[0]
+    # change between frame k-1 and k, centred on the time k * FRAME + half a frame shift of the window centre
+    d = np.zeros(n + 1)
+    d[2:n - 1] = np.linalg.norm(m[3:] - m[:-3], axis=1)[: n - 3]  # m[k+1] - m[k-2] at index k
+    out = np.array(starts, np.float64)
+    shift = (WIN / 2 - HOP / 2) / RATE - FRAME / 2
+    for i in range(1, len(labels)):
+        if labels[i] == "sil" or labels[i - 1] == "sil" or out[i] != original[i]:
+            continue
+        k = int(round((out[i] - shift) / FRAME))
+        a, b = max(k - reach, 1), min(k + reach + 1, n - 1)
+        if b <= a:
+            continue
+        j = a + int(np.argmax(d[a:b]))
+        out[i] = j * FRAME + shift
+    out[1:] = np.maximum(out[1:], out[:-1] + 0.5 * FRAME)
+    return out
+
+
+def _joints(phones, starts: np.ndarray) -> list[tuple[float, float]]:
+    """Reference time ranges between consecutive words: last phone of one word to the (closure) start of the next."""
+    out = []
+    last_end = None
+    prev_word = None
+    for p, s in zip(phones, starts):
+        if p.word is None:
+            continue
+        if p.word != prev_word:
+            if last_end is not None:
+                out.append((min(last_end, s), max(last_end, s)))
+            prev_word = p.word
+        last_end = p.end
+    return out
+
+
 def _speech_frames(f: Features) -> int:
     runs = pause_runs(f.speech, int(round(MIN_PAUSE / FRAME)))
     return max(int(f.frames - (runs[:, 1] - runs[:, 0]).sum()) if runs.size else f.frames, 1)
@@ -545,30 +646,23 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     target = features(samples, sample_rate)
     if target.frames < 5 or target.speech.sum() < 5 or float(np.abs(samples).max(initial=0.0)) < 1e-4:
         raise AudioError("the audio contains no speech (silence only): nothing to align the transcript to")
-    runs = []
-    for variant in REFERENCE_VARIANTS:
-        rv = reference_voice if ("+" in reference_voice or not variant) else reference_voice + variant
-        ref_feats, ref = reference(script, phoneset, rv, REFERENCE_RATE)
-        # speak the reference about as fast as the target: the warp then stays near the diagonal
-        ratio = _speech_frames(ref_feats) / _speech_frames(target)
-        if abs(ratio - 1.0) > 0.12:
-            new_rate = int(np.clip(round(REFERENCE_RATE * ratio), 80, 450))
-            if new_rate != REFERENCE_RATE:
-                ref_feats, ref = reference(script, phoneset, rv, new_rate)
-        phones = ref.phones
-        starts0 = np.array([p.start for p in phones])
-        moved = closure_onsets([(p.phone, p.start, p.end) for p in phones], ref_feats.energy)
-        edges = np.append(moved, phones[-1].end)
-        closed = (starts0 - moved)[(starts0 - moved) > FRAME]
-        spans = [(w.start, w.end) for w in ref.words]
-        if runs and [p.phone for p in phones] != [p.phone for p in runs[0][0].phones]:
-            continue  # another phone sequence: its boundaries cannot be combined
-        runs.append((ref, warp(target, ref_feats, edges, spans), closed))
-    ref, al, closed = runs[0]
+    ref_feats, ref = reference(script, phoneset, reference_voice, REFERENCE_RATE, warps=REFERENCE_WARPS)
+    # speak the reference about as fast as the target: the warp then stays near the diagonal
+    ratio = _speech_frames(ref_feats[0]) / _speech_frames(target)
+    if abs(ratio - 1.0) > 0.12:
+        new_rate = int(np.clip(round(REFERENCE_RATE * ratio), 80, 450))
+        if new_rate != REFERENCE_RATE:
+            ref_feats, ref = reference(script, phoneset, reference_voice, new_rate, warps=REFERENCE_WARPS)
     phones = ref.phones
-    if len(runs) > 1:  # several reference voices: the median of the mapped boundaries, the mean confidence
-        al = Alignment(np.median([r[1].boundaries for r in runs], axis=0),
-                       np.mean([r[1].confidence for r in runs], axis=0), al.pauses, al.speech)
+    starts0 = np.array([p.start for p in phones])
+    moved = closure_onsets([(p.phone, p.start, p.end) for p in phones], ref_feats[0].energy)
+    # eSpeak reports a phone after its transition has begun (liquids, glides, nasals: 10–25 ms late against
+    # speech labels); the reference's own largest spectral change nearby marks the boundary instead
+    moved = spectral_snap([p.phone for p in phones], moved, starts0, ref_feats[0], SNAP_REACH)
+    edges = np.append(moved, phones[-1].end)
+    closed = (starts0 - moved)[(starts0 - moved) > FRAME]
+    spans = [(w.start, w.end) for w in ref.words]
+    al = warp(target, ref_feats, edges, spans, joints=_joints(phones, moved))
     times = np.clip(al.boundaries, 0.0, duration)
     times[0], times[-1] = 0.0, duration
     out = _fit_pauses([(p.phone, p.ipa, p.word, p.stress) for p in phones], times, al, duration)
@@ -613,29 +707,38 @@ def _fit_pauses(labels: list, times: np.ndarray, al: Alignment, duration: float)
     speechy = np.array([lab[0] != "sil" for lab in labels])
     # the speech mask finds a pause's edges a little inside it (weak onsets and decays under its threshold):
     # within half the kept margin the warp decides, not the mask
+    # a phone the warp puts deeper into the pause is cut at the pause's start (+ trust) or starts at its end
+    # less ONSET_LEAD (the mask hears an onset a frame or two late)
     trust = PAUSE_KEEP / 2
-    regions = [(ps if ps <= 0.0 else ps + trust, pe if pe >= duration - 1e-9 else pe - trust) for ps, pe in regions]
-    for ps, pe in regions:
+    lag, lead = trust, ONSET_LEAD
+    for ps0, pe0 in regions:
+        ps = ps0 if ps0 <= 0.0 else ps0 + trust
+        pe = pe0 if pe0 >= duration - 1e-9 else pe0 - trust
         if pe <= ps:
             continue
+        cs = ps0 if ps0 <= 0.0 else ps0 + lag
+        ce = pe0 if pe0 >= duration - 1e-9 else pe0 - lead
         hit = np.flatnonzero(speechy & (starts < pe) & (ends > ps))
         mid = 0.5 * (ps + pe)
         for k in hit:
             s, e = starts[k], ends[k]
-            if s < ps:                 # runs into the pause: stop where it starts
-                ends[k] = min(e, ps)
-            elif e > pe:               # comes out of the pause: start where it ends
-                starts[k] = max(s, pe)
-            else:                      # mapped wholly into the silence: to its word's side, else the nearer edge
-                edge = ps if 0.5 * (s + e) < mid else pe
-                w = labels[k][2]
-                if w is not None:
-                    mates = [j for j in range(len(labels)) if labels[j][2] == w and j != k]
-                    if any(times[j] >= pe - 1e-9 for j in mates) and not any(times[j + 1] <= ps + 1e-9 for j in mates):
-                        edge = pe
-                    elif any(times[j + 1] <= ps + 1e-9 for j in mates) and not any(times[j] >= pe - 1e-9 for j in mates):
-                        edge = ps
-                starts[k] = ends[k] = edge
+            # which side of the pause the phone belongs to: its word's side if the rest of the word is on
+            # one side, else the side it overlaps more outside the pause (a stop's closure maps into the
+            # silence, so a word-initial stop can straddle it), else the nearer edge
+            before, after = max(min(e, ps) - s, 0.0), max(e - max(s, pe), 0.0)
+            side = "before" if before > after else "after" if after > before else (
+                "before" if 0.5 * (s + e) < mid else "after")
+            w = labels[k][2]
+            if w is not None:
+                mates = [j for j in range(len(labels)) if labels[j][2] == w and j != k]
+                later = any(times[j] >= pe - 1e-9 for j in mates)
+                earlier = any(times[j + 1] <= ps + 1e-9 for j in mates)
+                if later != earlier:
+                    side = "after" if later else "before"
+            if side == "before":
+                starts[k], ends[k] = min(s, cs), cs
+            else:
+                starts[k], ends[k] = ce, max(e, ce)
     # rebuild a contiguous sequence: speech phones keep their times, gaps become silence
     out = []
     cursor = 0.0
