@@ -613,6 +613,23 @@ def spectral_snap(labels, starts, original, feats: Features, reach: int) -> np.n
     return out
 
 
+LIQUIDS = frozenset({"l", "r"})
+LIQUID_SHARE = 0.4      # of a vowel + liquid span, at least, for the liquid
+
+
+def _liquid_onsets(phones, starts: np.ndarray, phoneset: PhoneSet) -> np.ndarray:
+    """eSpeak gives a liquid after a vowel of its word about a quarter of the two (its r-coloured vowels split
+    the same way); speech labels and other synthesizers give it 0.4–0.55, the vowel's glide into it counted
+    with the liquid. The reference's liquid starts earlier accordingly."""
+    out = np.array(starts, np.float64)
+    for i in range(1, len(phones)):
+        p, v = phones[i], phones[i - 1]
+        if p.phone in LIQUIDS and p.word is not None and v.word == p.word and phoneset.is_vowel(v.phone):
+            end = out[i + 1] if i + 1 < len(out) else p.end
+            out[i] = min(out[i], end - LIQUID_SHARE * (end - out[i - 1]))
+    return out
+
+
 def _joints(phones, starts: np.ndarray) -> list[tuple[float, float]]:
     """Reference time ranges between consecutive words: last phone of one word to the (closure) start of the next."""
     out = []
@@ -659,6 +676,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     # eSpeak reports a phone after its transition has begun (liquids, glides, nasals: 10–25 ms late against
     # speech labels); the reference's own largest spectral change nearby marks the boundary instead
     moved = spectral_snap([p.phone for p in phones], moved, starts0, ref_feats[0], SNAP_REACH)
+    moved = _liquid_onsets(phones, moved, phoneset)
     edges = np.append(moved, phones[-1].end)
     closed = (starts0 - moved)[(starts0 - moved) > FRAME]
     spans = [(w.start, w.end) for w in ref.words]
