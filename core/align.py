@@ -561,6 +561,7 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
 STOPS = frozenset({"b", "d", "g", "p", "t", "k", "ch", "jh"})
 CLOSURE_MAX = 0.15      # s: longest stop closure looked for before eSpeak's release-time stop event
 CLOSURE_DROP = 20.0     # dB below the preceding phone's peak: the closure's silence or voice bar
+CLOSURE_MIN_DROP = 10.0  # dB: a smaller dip than this is no closure
 
 
 def closure_onsets(phones: Sequence[tuple[str, float, float]], energy: np.ndarray) -> np.ndarray:
@@ -581,7 +582,14 @@ def closure_onsets(phones: Sequence[tuple[str, float, float]], energy: np.ndarra
         p0 = int(prev[1] / FRAME)
         if k_hi - k_lo < 2 or p0 >= k_hi:
             continue
-        low = energy[k_lo:k_hi] < float(energy[p0:k_hi].max()) - CLOSURE_DROP
+        # the closure: energy well below the phone before it (a vowel's peak is 20 dB up; a fricative's or a
+        # released stop's noise may stand only ~10 dB over the closure, so halfway down counts too)
+        peak = float(energy[p0:k_hi].max())
+        floor = float(energy[k_lo:k_hi].min())
+        level = peak - CLOSURE_DROP
+        if peak - floor >= CLOSURE_MIN_DROP:
+            level = max(level, 0.5 * (peak + floor))
+        low = energy[k_lo:k_hi] < level
         if not low.any():
             continue
         j = int(np.flatnonzero(low)[-1])
