@@ -28,6 +28,7 @@ ONSET_LEAD = 0.02       # s: speech after a pause starts this long before the sp
 RADIUS = 24             # frames: band half-width around the projected coarse path
 FULL_CELLS = 4_000_000  # the coarsest level runs unconstrained below this many cells
 STEP_PENALTY = 0.15     # × median frame distance, on every non-diagonal step
+JOINT_PAUSE = 0.17      # s: silences at least this long fall between words (shorter ones may be a stop's closure)
 JOINT_SLACK = 2         # frames either side of a reference word boundary where a pause may fall
 PAUSE_COST = 1.0        # × median frame distance: a pause frame aligned inside a word of the reference
 CONFIDENCE_THRESHOLD = 0.5
@@ -428,7 +429,7 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
     rest = joint = None
     if joints is not None:
         in_pause = np.zeros(target.frames, bool)
-        for s, e in t_runs:
+        for s, e in pause_runs(target.speech, int(round(JOINT_PAUSE / FRAME))):
             in_pause[s:e] = True
         rest = (in_pause & ~target.speech)[t_idx]
         ok = ~reference.speech.copy()
