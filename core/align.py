@@ -260,48 +260,59 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
     widths = hi - lo
     offsets = np.concatenate(([0], np.cumsum(widths)))
     total = int(offsets[-1])
-    dirs = np.empty(total, np.int8)
-    cost = np.empty(total, np.float32)
-    b_sq = (b.astype(np.float32) ** 2).sum(axis=1)
-    chunk = max(1, 200_000 // max(int(widths.max()), 1))  # gathered features stay ~20 MB
-    for r0 in range(0, n, chunk):
-        r1 = min(r0 + chunk, n)
-        s, e = int(offsets[r0]), int(offsets[r1])
+    dirs = np.empty(total, np.int8)   # 0 diagonal, 1 vertical, 2 horizontal: the only array per cell
+    a = a.astype(np.float32, copy=False)
+    b = b.astype(np.float32, copy=False)
+    a_sq = (a ** 2).sum(axis=1)
+    b_sq = (b ** 2).sum(axis=1)
+
+    def distances(r0: int, r1: int) -> np.ndarray:
+        s0, e0 = int(offsets[r0]), int(offsets[r1])
         rows = np.repeat(np.arange(r0, r1), widths[r0:r1])
-        cols = np.arange(s, e) - np.repeat(offsets[r0:r1] - lo[r0:r1], widths[r0:r1])
-        d2 = (a[rows] ** 2).sum(axis=1) + b_sq[cols] - 2.0 * np.einsum("ij,ij->i", a[rows], b[cols])
-        cost[s:e] = np.sqrt(np.maximum(d2, 0.0))
-    scale = float(np.median(cost[:: max(1, total // 100000)])) or 1.0
+        cols = np.arange(s0, e0) - np.repeat(offsets[r0:r1] - lo[r0:r1], widths[r0:r1])
+        d2 = a_sq[rows] + b_sq[cols] - 2.0 * np.einsum("ij,ij->i", a[rows], b[cols])
+        return np.sqrt(np.maximum(d2, 0.0))
+
+    sample = np.unique(np.linspace(0, n - 1, min(n, 400)).astype(np.int64))
+    scale = float(np.median(np.concatenate([distances(int(r), int(r) + 1) for r in sample]))) or 1.0
     pen = penalty * scale
-    if rest is not None and joint is not None:
-        for i in np.flatnonzero(rest):
-            l, h = int(lo[i]), int(hi[i])
-            cost[offsets[i]:offsets[i + 1]] += np.where(joint[l:h], 0.0, PAUSE_COST * scale)
+    extra = PAUSE_COST * scale
+    flagged = rest is not None and joint is not None
     inf = np.inf
     prev = np.full(m + 1, inf)   # prev[j + 1] = D[i-1, j]; prev[0] = D[i-1, -1] = inf
     cur = np.full(m + 1, inf)
-    for i in range(n):
-        l, h = int(lo[i]), int(hi[i])
-        c = cost[offsets[i]:offsets[i + 1]].astype(np.float64)
-        if i == 0:
-            diag = np.full(h - l, inf)
-            up = np.full(h - l, inf)
-            diag[0] = 0.0 if l == 0 else inf
-        else:
-            diag = prev[l:h]
-            up = prev[l + 1:h + 1] + pen
-        enter = np.minimum(diag, up)
-        sp = np.cumsum(c + pen)
-        val = enter - sp + c + pen
-        acc = np.minimum.accumulate(val)
-        row = sp - pen + acc
-        here = val <= acc
-        dirs[offsets[i]:offsets[i + 1]] = np.where(here, np.where(diag <= up, 0, 1), 2)
-        if i > 0:
-            pl, ph = int(lo[i - 1]), int(hi[i - 1])
-            prev[pl + 1:ph + 1] = inf
-        cur[l + 1:h + 1] = row
-        prev, cur = cur, prev
+    chunk = max(1, 200_000 // max(int(widths.max()), 1))  # gathered features stay ~20 MB
+    off_l = offsets.tolist()
+    lo_l, hi_l = lo.tolist(), hi.tolist()
+    for r0 in range(0, n, chunk):
+        r1 = min(r0 + chunk, n)
+        base = off_l[r0]
+        cp = distances(r0, r1).astype(np.float64) + pen   # local cost + the step penalty
+        if flagged:
+            for i in np.flatnonzero(rest[r0:r1]) + r0:
+                l, h = lo_l[i], hi_l[i]
+                cp[off_l[i] - base:off_l[i + 1] - base] += np.where(joint[l:h], 0.0, extra)
+        cs = np.concatenate(([0.0], np.cumsum(cp)))
+        for i in range(r0, r1):
+            l, h = lo_l[i], hi_l[i]
+            o0, o1 = off_l[i] - base, off_l[i + 1] - base
+            c = cp[o0:o1]
+            sp = cs[o0 + 1:o1 + 1] - cs[o0]      # prefix sums of c within the row
+            if i == 0:
+                diag = np.full(h - l, inf)
+                up = diag.copy()
+                if l == 0:
+                    diag[0] = 0.0
+            else:
+                diag = prev[l:h]
+                up = prev[l + 1:h + 1] + pen
+            val = np.minimum(diag, up) - sp + c
+            acc = np.minimum.accumulate(val)
+            dirs[off_l[i]:off_l[i + 1]] = np.where(val > acc, 2, diag > up)
+            if i > 0:
+                prev[lo_l[i - 1] + 1:hi_l[i - 1] + 1] = inf
+            cur[l + 1:h + 1] = sp - pen + acc
+            prev, cur = cur, prev
     # backtrack from the last cell
     pi, pj = [n - 1], [m - 1]
     i, j = n - 1, m - 1
@@ -322,7 +333,7 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
         pj.append(j)
     pi_a = np.array(pi[::-1], np.int64)
     pj_a = np.array(pj[::-1], np.int64)
-    pc = cost[offsets[pi_a] + pj_a - lo[pi_a]]
+    pc = np.linalg.norm(a[pi_a] - b[pj_a], axis=1)
     return pi_a, pj_a, pc
 
 
@@ -375,6 +386,36 @@ def dtw(a: np.ndarray, b: np.ndarray, radius: int = RADIUS, penalty: float = STE
     pi, pj, _ = dtw(ca, cb, radius, penalty, crest, cjoint)
     lo, hi = _windows_from_path(pi, pj, n, m, radius)
     return _band_dtw(a, b, lo, hi, penalty, rest, joint)
+
+
+def dtw_best(a: np.ndarray, candidates: Sequence[np.ndarray], radius: int = RADIUS, penalty: float = STEP_PENALTY,
+             rest: np.ndarray | None = None, joint: np.ndarray | None = None):
+    """DTW of ``a`` against whichever of ``candidates`` (renditions of one sequence, frame for frame) fits it
+    best, judged along the coarse path of the first: (path i, path j, costs, index of the candidate)."""
+    n, m = a.shape[0], candidates[0].shape[0]
+
+    def best(pa, pb, cands):
+        costs = [float(np.linalg.norm(pa - c[pb], axis=1).mean()) for c in cands]
+        return int(np.argmin(costs))
+
+    if len(candidates) == 1:
+        return (*dtw(a, candidates[0], radius, penalty, rest, joint), 0)
+    if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
+        pi, pj, pc = dtw(a, candidates[0], radius, penalty, rest, joint)
+        k = best(a[pi], pj, candidates)
+        if k:
+            pi, pj, pc = dtw(a, candidates[k], radius, penalty, rest, joint)
+        return pi, pj, pc, k
+    ca = _halve(a)
+    crest = None if rest is None else _halve_flags(rest, np.logical_and)
+    cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
+    coarse = [_halve(c) for c in candidates]
+    pi, pj, _ = dtw(ca, coarse[0], radius, penalty, crest, cjoint)
+    k = best(ca[pi], pj, coarse)
+    if k:  # the coarse path again with the chosen rendition: the fine band follows its own warp
+        pi, pj, _ = dtw(ca, coarse[k], radius, penalty, crest, cjoint)
+    lo, hi = _windows_from_path(pi, pj, n, m, radius)
+    return (*_band_dtw(a, candidates[k], lo, hi, penalty, rest, joint), k)
 
 
 def _halve_flags(x: np.ndarray, op) -> np.ndarray:
@@ -436,16 +477,9 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
         for s, e in joints:
             ok[max(int(s / FRAME) - JOINT_SLACK, 0):int(math.ceil(e / FRAME)) + JOINT_SLACK] = True
         joint = ok[r_idx]
-    pi, pj, pc = dtw(a, b, radius, STEP_PENALTY, rest, joint)
-    chosen = 0
-    if len(references) > 1:
-        # the other renditions (frequency-warped: other vocal-tract lengths) scored along this path; the
-        # best fitting one is aligned again
-        costs = [float(np.linalg.norm(a[pi] - r.mfcc[r_idx][pj], axis=1).mean()) for r in references]
-        chosen = int(np.argmin(costs))
-        if chosen != 0:
-            b = references[chosen].mfcc[r_idx]
-            pi, pj, pc = dtw(a, b, radius, STEP_PENALTY, rest, joint)
+    # the renditions (frequency-warped: other vocal-tract lengths) compete; the best fitting one is aligned
+    pi, pj, pc, chosen = dtw_best(a, [r.mfcc[r_idx] for r in references], radius, STEP_PENALTY, rest, joint)
+    b = references[chosen].mfcc[r_idx]
     m = b.shape[0]
     first = np.full(m, np.iinfo(np.int64).max)
     last = np.full(m, -1)
