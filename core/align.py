@@ -15,7 +15,7 @@ from .phonemes import PhoneSet
 from .script import Script
 
 RATE = 16000            # analysis sample rate
-HOP = 160               # 10 ms
+HOP = 80                # 5 ms
 WIN = 400               # 25 ms
 NFFT = 512
 N_MELS = 26
@@ -29,30 +29,45 @@ RADIUS = 24             # frames: band half-width around the projected coarse pa
 FULL_CELLS = 4_000_000  # the coarsest level runs unconstrained below this many cells
 STEP_PENALTY = 0.15     # × median frame distance, on every non-diagonal step
 JOINT_PAUSE = 0.17      # s: silences at least this long fall between words (shorter ones may be a stop's closure)
-JOINT_SLACK = 2         # frames either side of a reference word boundary where a pause may fall
+JOINT_SLACK = 4         # frames either side of a reference word boundary where a pause may fall
 PAUSE_COST = 1.0        # × median frame distance: a pause frame aligned inside a word of the reference
 CONFIDENCE_THRESHOLD = 0.5
-RATIO_GOOD, RATIO_BAD = 0.60, 0.95  # path cost / mismatched cost → confidence 1 and 0
+# a line whose median word confidence is below this is reported as not matching its audio: on the eval sets
+# 95 % of lines aligned to another sentence's audio fall below it, and 95 % of correct ones stay above
+MISMATCH_MEDIAN = 0.4
+RATIO_GOOD, RATIO_BAD = 0.58, 0.90  # path cost / mismatched cost → confidence 1 and 0
 REFERENCE_VOICE = "en-us"
 REFERENCE_RATE = 175
 # frequency warps of the reference (vocal-tract length: 1.2 ≈ a woman's or a child's formants against eSpeak's
 # male voice); each is scored along the first warp path and the best fitting one is aligned again. On the
 # held-out Festival female voice this did better than an eSpeak female variant (onset p90 62 ms against 70)
 REFERENCE_WARPS = (1.0, 0.9, 1.1, 1.2)
-SNAP_REACH = 2          # frames: reference boundaries move to the largest spectral change this close
+SNAP_REACH = 4          # frames: reference boundaries move to the largest spectral change this close
 
 
 @dataclass(frozen=True)
 class Features:
     """Per-frame (10 ms) normalised MFCC + deltas, frame energy in dB and the speech mask."""
 
-    mfcc: np.ndarray       # (frames, 2 * N_CEPS) float32
+    mfcc: np.ndarray       # (frames, 2 * N_CEPS) float16
     energy: np.ndarray     # (frames,) dB
     speech: np.ndarray     # (frames,) bool
 
     @property
     def frames(self) -> int:
         return int(self.energy.size)
+
+
+@dataclass(frozen=True)
+class Rendition:
+    """Raw cepstra of another rendition of the same audio frames (a frequency-warped reference), normalised
+    only when asked: the alternatives of an hour-long reference stay small until one is chosen."""
+
+    ceps: np.ndarray       # (frames, N_CEPS) float16
+    energy: np.ndarray
+
+    def features(self) -> Features:
+        return _normalise(self.ceps.astype(np.float32), self.energy)
 
 
 # ---------------------------------------------------------------- resampling
@@ -209,11 +224,13 @@ def _normalise(ceps: np.ndarray, energy: np.ndarray) -> Features:
     speech = speech_mask(energy)
     stats = ceps[speech] if speech.sum() >= 10 else ceps
     if stats.shape[0] == 0:
-        return Features(np.zeros((0, 2 * N_CEPS), np.float32), energy, speech)
+        return Features(np.zeros((0, 2 * N_CEPS), np.float16), energy, speech)
     mu = stats.mean(axis=0)
     sd = stats.std(axis=0) + 1e-3
-    static = (ceps - mu) / sd
-    feats = np.concatenate((static, _deltas(static) * 2.0), axis=1).astype(np.float32)
+    static = ((ceps - mu) / sd).astype(np.float32)
+    feats = np.empty((static.shape[0], 2 * N_CEPS), np.float16)  # half floats: an hour fits in memory
+    feats[:, :N_CEPS] = static
+    feats[:, N_CEPS:] = _deltas(static) * 2.0
     return Features(feats, energy, speech)
 
 
@@ -261,20 +278,25 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
     offsets = np.concatenate(([0], np.cumsum(widths)))
     total = int(offsets[-1])
     dirs = np.empty(total, np.int8)   # 0 diagonal, 1 vertical, 2 horizontal: the only array per cell
-    a = a.astype(np.float32, copy=False)
-    b = b.astype(np.float32, copy=False)
-    a_sq = (a ** 2).sum(axis=1)
-    b_sq = (b ** 2).sum(axis=1)
+    a_sq, b_sq = _squared_norms(a), _squared_norms(b)
 
     def distances(r0: int, r1: int) -> np.ndarray:
-        s0, e0 = int(offsets[r0]), int(offsets[r1])
-        rows = np.repeat(np.arange(r0, r1), widths[r0:r1])
-        cols = np.arange(s0, e0) - np.repeat(offsets[r0:r1] - lo[r0:r1], widths[r0:r1])
-        d2 = a_sq[rows] + b_sq[cols] - 2.0 * np.einsum("ij,ij->i", a[rows], b[cols])
-        return np.sqrt(np.maximum(d2, 0.0))
+        """Band cells of rows r0..r1, row after row: blocks of rows times their column span (one matrix
+        product each, half floats widened once per block), then the band's cells picked out."""
+        out = []
+        for q0 in range(r0, r1, 64):
+            q1 = min(q0 + 64, r1)
+            c0, c1 = int(lo[q0:q1].min()), int(hi[q0:q1].max())
+            g = a[q0:q1].astype(np.float32) @ b[c0:c1].astype(np.float32).T
+            d2 = a_sq[q0:q1, None] + b_sq[None, c0:c1] - 2.0 * g
+            s0, e0 = int(offsets[q0]), int(offsets[q1])
+            rows = np.repeat(np.arange(q1 - q0), widths[q0:q1])
+            cols = np.arange(s0, e0) - np.repeat(offsets[q0:q1] - lo[q0:q1] + c0, widths[q0:q1])
+            out.append(d2[rows, cols])
+        return np.sqrt(np.maximum(np.concatenate(out), 0.0))
 
-    sample = np.unique(np.linspace(0, n - 1, min(n, 400)).astype(np.int64))
-    scale = float(np.median(np.concatenate([distances(int(r), int(r) + 1) for r in sample]))) or 1.0
+    starts = np.unique(np.linspace(0, max(n - 25, 0), 8).astype(np.int64))
+    scale = float(np.median(np.concatenate([distances(int(r), min(int(r) + 25, n)) for r in starts]))) or 1.0
     pen = penalty * scale
     extra = PAUSE_COST * scale
     flagged = rest is not None and joint is not None
@@ -333,8 +355,15 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
         pj.append(j)
     pi_a = np.array(pi[::-1], np.int64)
     pj_a = np.array(pj[::-1], np.int64)
-    pc = np.linalg.norm(a[pi_a] - b[pj_a], axis=1)
+    pc = np.linalg.norm(a[pi_a].astype(np.float32) - b[pj_a].astype(np.float32), axis=1)
     return pi_a, pj_a, pc
+
+
+def _squared_norms(x: np.ndarray) -> np.ndarray:
+    out = np.empty(x.shape[0], np.float32)
+    for s in range(0, x.shape[0], 1 << 16):
+        out[s:s + (1 << 16)] = (x[s:s + (1 << 16)].astype(np.float32) ** 2).sum(axis=1)
+    return out
 
 
 def _windows_from_path(pi: np.ndarray, pj: np.ndarray, n: int, m: int, radius: int) -> tuple[np.ndarray, np.ndarray]:
@@ -388,34 +417,49 @@ def dtw(a: np.ndarray, b: np.ndarray, radius: int = RADIUS, penalty: float = STE
     return _band_dtw(a, b, lo, hi, penalty, rest, joint)
 
 
-def dtw_best(a: np.ndarray, candidates: Sequence[np.ndarray], radius: int = RADIUS, penalty: float = STEP_PENALTY,
+def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty: float = STEP_PENALTY,
              rest: np.ndarray | None = None, joint: np.ndarray | None = None):
-    """DTW of ``a`` against whichever of ``candidates`` (renditions of one sequence, frame for frame) fits it
-    best, judged along the coarse path of the first: (path i, path j, costs, index of the candidate)."""
-    n, m = a.shape[0], candidates[0].shape[0]
+    """DTW of ``a`` against whichever of ``candidates`` (renditions of one sequence, frame for frame: arrays,
+    or callables that make one) fits it best, judged along the coarse path of the first.
 
-    def best(pa, pb, cands):
-        costs = [float(np.linalg.norm(pa - c[pb], axis=1).mean()) for c in cands]
-        return int(np.argmin(costs))
+    Returns (path i, path j, costs, index of the candidate, its rows)."""
+    first = candidates[0]
+    n, m = a.shape[0], first.shape[0]
+
+    def rows(k):
+        c = candidates[k]
+        return c() if callable(c) else c
+
+    def cost(pa, pb, c):
+        return float(np.linalg.norm(pa.astype(np.float32) - c[pb].astype(np.float32), axis=1).mean())
 
     if len(candidates) == 1:
-        return (*dtw(a, candidates[0], radius, penalty, rest, joint), 0)
+        return (*dtw(a, first, radius, penalty, rest, joint), 0, first)
     if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
-        pi, pj, pc = dtw(a, candidates[0], radius, penalty, rest, joint)
-        k = best(a[pi], pj, candidates)
+        pi, pj, pc = dtw(a, first, radius, penalty, rest, joint)
+        scores = [cost(a[pi], pj, first)] + [cost(a[pi], pj, rows(k)) for k in range(1, len(candidates))]
+        k = int(np.argmin(scores))
         if k:
-            pi, pj, pc = dtw(a, candidates[k], radius, penalty, rest, joint)
-        return pi, pj, pc, k
+            b = rows(k)
+            pi, pj, pc = dtw(a, b, radius, penalty, rest, joint)
+            return pi, pj, pc, k, b
+        return pi, pj, pc, 0, first
     ca = _halve(a)
     crest = None if rest is None else _halve_flags(rest, np.logical_and)
     cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
-    coarse = [_halve(c) for c in candidates]
+    coarse = [_halve(first)]
     pi, pj, _ = dtw(ca, coarse[0], radius, penalty, crest, cjoint)
-    k = best(ca[pi], pj, coarse)
+    scores = [cost(ca[pi], pj, coarse[0])]
+    for k in range(1, len(candidates)):
+        coarse.append(_halve(rows(k)))   # the full-resolution rows are dropped again at once
+        scores.append(cost(ca[pi], pj, coarse[k]))
+    k = int(np.argmin(scores))
     if k:  # the coarse path again with the chosen rendition: the fine band follows its own warp
         pi, pj, _ = dtw(ca, coarse[k], radius, penalty, crest, cjoint)
+    del coarse
+    b = rows(k) if k else first
     lo, hi = _windows_from_path(pi, pj, n, m, radius)
-    return (*_band_dtw(a, candidates[k], lo, hi, penalty, rest, joint), k)
+    return (*_band_dtw(a, b, lo, hi, penalty, rest, joint), k, b)
 
 
 def _halve_flags(x: np.ndarray, op) -> np.ndarray:
@@ -478,8 +522,8 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
             ok[max(int(s / FRAME) - JOINT_SLACK, 0):int(math.ceil(e / FRAME)) + JOINT_SLACK] = True
         joint = ok[r_idx]
     # the renditions (frequency-warped: other vocal-tract lengths) compete; the best fitting one is aligned
-    pi, pj, pc, chosen = dtw_best(a, [r.mfcc[r_idx] for r in references], radius, STEP_PENALTY, rest, joint)
-    b = references[chosen].mfcc[r_idx]
+    candidates = [b] + [(lambda r=r: r.features().mfcc[r_idx]) for r in references[1:]]
+    pi, pj, pc, chosen, b = dtw_best(a, candidates, radius, STEP_PENALTY, rest, joint)
     m = b.shape[0]
     first = np.full(m, np.iinfo(np.int64).max)
     last = np.full(m, -1)
@@ -509,11 +553,12 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
 
 def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
     m = b.shape[0]
-    shifts = (-61, -37, 37, 61)
+    shifts = [int(round(t / FRAME)) for t in (-0.61, -0.37, 0.37, 0.61)]
     wrong = np.zeros(pi.size, np.float32)
+    ap = a[pi].astype(np.float32)
     for s in shifts:
         jj = np.clip(pj + s, 0, m - 1)
-        wrong += np.linalg.norm(a[pi] - b[jj], axis=1)
+        wrong += np.linalg.norm(ap - b[jj].astype(np.float32), axis=1)
     wrong /= len(shifts)
     ratio_num = np.bincount(pj, weights=pc, minlength=m)
     ratio_den = np.bincount(pj, weights=wrong, minlength=m)
@@ -527,8 +572,8 @@ def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
         num = cum_num[a1] - cum_num[a0]
         den = cum_den[a1] - cum_den[a0]
         out[w] = num / den if den > 0 else 1.0
-    # Measured on the eval sets: the ratio has median 0.57 (p90 0.78) on words that are spoken as written
-    # and median 0.88 (p10 0.73) when the transcript is another sentence.
+    # Measured on the CI set and two Festival cases: the ratio has median 0.56 (p90 0.79) on words that are
+    # spoken as written and median 0.84 (p10 0.66) when the transcript is another sentence.
     return np.clip((RATIO_BAD - out) / (RATIO_BAD - RATIO_GOOD), 0.0, 1.0)
 
 
@@ -556,7 +601,8 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
               warps: Sequence[float] = (1.0,)):
     """The transcript spoken by the bundled eSpeak, sentence groups at a time: (Features, Utterance without audio).
 
-    With several frequency ``warps`` the first item is a list of Features, one per warp."""
+    With several frequency ``warps`` the first item is a list: the Features of the first warp, then a
+    Rendition of each other."""
     from .speech import TimedSymbol, build_utterance
     from .speech import espeak
 
@@ -579,15 +625,18 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
             end = events[i + 1].sample if i + 1 < len(events) else n
             symbols.append(TimedSymbol(ev.ipa, (offset + ev.sample) / sr, (offset + end) / sr, ev.char + a))
         c, e = _raw_frames(_resample_blocks(x, sr, RATE), int(round(padded * RATE / sr)), warps)
-        ceps.append(c)
+        ceps.append(c.astype(np.float16))
         energy.append(e)
         offset += padded
         del raw, x
     energy = np.concatenate(energy)
-    ceps = np.concatenate(ceps, axis=1)
-    feats = [_normalise(c, energy) for c in ceps]
-    if len(warps) == 1:
-        feats = feats[0]
+    per_warp = []
+    for w in range(len(warps)):
+        per_warp.append(np.concatenate([c[w] for c in ceps]))
+    del ceps
+    feats = _normalise(per_warp[0].astype(np.float32), energy)
+    if len(warps) > 1:
+        feats = [feats] + [Rendition(c, energy) for c in per_warp[1:]]
     utt = build_utterance(script, symbols, phoneset, samples=np.zeros(0, np.float32), sample_rate=sr,
                           duration=offset / sr, voice=voice, rate=rate, pitch=50, backend="espeak")
     return feats, utt
@@ -636,7 +685,7 @@ def closure_onsets(phones: Sequence[tuple[str, float, float]], energy: np.ndarra
 
 def spectral_snap(labels, starts, original, feats: Features, reach: int) -> np.ndarray:
     """Phone starts moved to the largest spectral change within ``reach`` frames (not stops' closures)."""
-    m = feats.mfcc[:, :N_CEPS]
+    m = feats.mfcc[:, :N_CEPS].astype(np.float32)
     n = m.shape[0]
     # change between frame k-1 and k, centred on the time k * FRAME + half a frame shift of the window centre
     d = np.zeros(n + 1)
@@ -741,7 +790,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     conf = tuple(w.confidence for w in words)
     warnings = list(ref.warnings)
     low = [(w, c) for w, c in zip(words, conf) if c < threshold]
-    if len(words) >= 3 and float(np.median(conf)) < 0.35:
+    if len(words) >= 3 and float(np.median(conf)) < MISMATCH_MEDIAN:
         if max(conf) < 0.05:
             raise AudioError("the transcript does not match the audio: no word could be aligned with any "
                              "confidence (check that the text is what is spoken)")

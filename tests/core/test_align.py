@@ -27,8 +27,12 @@ def test_features_are_normalised_and_find_the_silence():
     rng = np.random.default_rng(0)
     x = np.concatenate((np.zeros(sr), rng.standard_normal(sr) * 0.3, np.zeros(sr))).astype(np.float32)
     f = align.features(x, sr)
-    assert f.frames == 300 and f.mfcc.shape == (300, 2 * align.N_CEPS)
-    assert not f.speech[:90].any() and f.speech[110:190].all() and not f.speech[210:].any()
+
+    def k(t):
+        return int(round(t / align.FRAME))
+
+    assert f.frames == k(3.0) and f.mfcc.shape == (k(3.0), 2 * align.N_CEPS)
+    assert not f.speech[:k(0.9)].any() and f.speech[k(1.1):k(1.9)].all() and not f.speech[k(2.1):].any()
     assert np.abs(f.mfcc[f.speech, :align.N_CEPS].mean(axis=0)).max() < 1e-3
 
 
@@ -82,7 +86,7 @@ def test_a_wrong_transcript_gives_low_confidence_and_a_warning(rules):
     _, gt = speak("My grandmother kept seven yellow birds in a cage beside the kitchen window.", Settings(), rules)
     wrong = parse("Thank you for calling, your appointment has been moved to Thursday at half past four.")
     utt = align.align_transcript(gt.samples, gt.sample_rate, wrong, rules.phoneset)
-    assert np.median([w.confidence for w in utt.words]) < 0.35
+    assert np.median([w.confidence for w in utt.words]) < align.MISMATCH_MEDIAN
     assert any("may not match" in w for w in utt.warnings)
 
 
@@ -93,8 +97,8 @@ def test_silence_only_is_an_audio_error(rules):
 
 def test_a_stop_starts_at_its_closure_not_at_eSpeak_s_release():
     # vowel 0.00–0.30 s whose last 60 ms are the closure's silence, then the stop's release event at 0.30
-    energy = np.full(60, 20.0, np.float32)
-    energy[24:30] = -60.0
+    energy = np.full(int(round(0.6 / align.FRAME)), 20.0, np.float32)
+    energy[int(round(0.24 / align.FRAME)):int(round(0.30 / align.FRAME))] = -60.0
     phones = [("aa", 0.0, 0.30), ("k", 0.30, 0.40), ("s", 0.40, 0.60)]
     starts = align.closure_onsets(phones, energy)
     assert starts[0] == 0.0 and abs(starts[1] - 0.24) < 1e-9 and starts[2] == 0.40
