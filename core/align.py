@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+from array import array
 from dataclasses import dataclass
 from typing import Iterator, Sequence
 
@@ -67,7 +68,7 @@ class Rendition:
     energy: np.ndarray
 
     def features(self) -> Features:
-        return _normalise(self.ceps.astype(np.float32), self.energy)
+        return _normalise(self.ceps, self.energy)
 
 
 # ---------------------------------------------------------------- resampling
@@ -187,11 +188,6 @@ def _with_tail(blocks: Iterator[np.ndarray], pad: int) -> Iterator[np.ndarray]:
     yield np.zeros(pad, np.float32)  # the last frames see zeros past the end
 
 
-def _deltas(x: np.ndarray) -> np.ndarray:
-    p = np.pad(x, ((2, 2), (0, 0)), mode="edge")
-    return ((p[3:-1] - p[1:-3]) + 2.0 * (p[4:] - p[:-4])) / 10.0
-
-
 def speech_mask(energy: np.ndarray) -> np.ndarray:
     """Frames louder than an adaptive threshold between the noise floor and the speech level."""
     if energy.size == 0:
@@ -225,12 +221,20 @@ def _normalise(ceps: np.ndarray, energy: np.ndarray) -> Features:
     stats = ceps[speech] if speech.sum() >= 10 else ceps
     if stats.shape[0] == 0:
         return Features(np.zeros((0, 2 * N_CEPS), np.float16), energy, speech)
-    mu = stats.mean(axis=0)
-    sd = stats.std(axis=0) + 1e-3
-    static = ((ceps - mu) / sd).astype(np.float32)
-    feats = np.empty((static.shape[0], 2 * N_CEPS), np.float16)  # half floats: an hour fits in memory
-    feats[:, :N_CEPS] = static
-    feats[:, N_CEPS:] = _deltas(static) * 2.0
+    mu = stats.mean(axis=0, dtype=np.float64)
+    sd = stats.std(axis=0, dtype=np.float64) + 1e-3
+    del stats
+    n = ceps.shape[0]
+    feats = np.empty((n, 2 * N_CEPS), np.float16)  # half floats: an hour fits in memory
+    block = 1 << 15
+    for s in range(0, n, block):  # in blocks (with the deltas' two frames of context): no full-size temporaries
+        a, e = max(s - 2, 0), min(s + block + 2, n)
+        static = ((ceps[a:e] - mu) / sd).astype(np.float32)
+        if a == 0 or e == n:
+            static = np.pad(static, ((2 - (s - a), 2 - (e - min(s + block, n))), (0, 0)), mode="edge")
+        core = static[2:-2]
+        feats[s:s + core.shape[0], :N_CEPS] = core
+        feats[s:s + core.shape[0], N_CEPS:] = ((static[3:-1] - static[1:-3]) + 2.0 * (static[4:] - static[:-4])) / 5.0
     return Features(feats, energy, speech)
 
 
@@ -304,8 +308,8 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
     prev = np.full(m + 1, inf)   # prev[j + 1] = D[i-1, j]; prev[0] = D[i-1, -1] = inf
     cur = np.full(m + 1, inf)
     chunk = max(1, 200_000 // max(int(widths.max()), 1))  # gathered features stay ~20 MB
-    off_l = offsets.tolist()
-    lo_l, hi_l = lo.tolist(), hi.tolist()
+    # compact per-row tables with fast element access (Python lists of an hour's rows would cost ~100 MB)
+    off_l, lo_l, hi_l = (array("q", np.asarray(x, np.int64).tobytes()) for x in (offsets, lo, hi))
     for r0 in range(0, n, chunk):
         r1 = min(r0 + chunk, n)
         base = off_l[r0]
@@ -336,10 +340,9 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
             cur[l + 1:h + 1] = sp - pen + acc
             prev, cur = cur, prev
     # backtrack from the last cell
-    pi, pj = [n - 1], [m - 1]
+    pi, pj = array("q", [n - 1]), array("q", [m - 1])
     i, j = n - 1, m - 1
-    lo_l, off_l = lo.tolist(), offsets.tolist()
-    dview = dirs
+    dview = memoryview(dirs)
     while i > 0 or j > 0:
         d = dview[off_l[i] + j - lo_l[i]]
         if d == 0:
@@ -353,10 +356,18 @@ def _band_dtw(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, pena
             j = lo_l[i]
         pi.append(i)
         pj.append(j)
-    pi_a = np.array(pi[::-1], np.int64)
-    pj_a = np.array(pj[::-1], np.int64)
-    pc = np.linalg.norm(a[pi_a].astype(np.float32) - b[pj_a].astype(np.float32), axis=1)
-    return pi_a, pj_a, pc
+    pi_a = np.frombuffer(pi, np.int64)[::-1].copy()
+    pj_a = np.frombuffer(pj, np.int64)[::-1].copy()
+    return pi_a, pj_a, path_distances(a, b, pi_a, pj_a)
+
+
+def path_distances(a: np.ndarray, b: np.ndarray, pi: np.ndarray, pj: np.ndarray) -> np.ndarray:
+    """Euclidean distances between rows a[pi] and b[pj], in blocks (no path-long float copies)."""
+    out = np.empty(pi.size, np.float32)
+    for s in range(0, pi.size, 1 << 15):
+        i, j = pi[s:s + (1 << 15)], pj[s:s + (1 << 15)]
+        out[s:s + i.size] = np.linalg.norm(a[i].astype(np.float32) - b[j].astype(np.float32), axis=1)
+    return out
 
 
 def _squared_norms(x: np.ndarray) -> np.ndarray:
@@ -430,14 +441,14 @@ def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty:
         c = candidates[k]
         return c() if callable(c) else c
 
-    def cost(pa, pb, c):
-        return float(np.linalg.norm(pa.astype(np.float32) - c[pb].astype(np.float32), axis=1).mean())
+    def cost(x, pa, pb, c):
+        return float(path_distances(x, c, pa, pb).mean())
 
     if len(candidates) == 1:
         return (*dtw(a, first, radius, penalty, rest, joint), 0, first)
     if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
         pi, pj, pc = dtw(a, first, radius, penalty, rest, joint)
-        scores = [cost(a[pi], pj, first)] + [cost(a[pi], pj, rows(k)) for k in range(1, len(candidates))]
+        scores = [cost(a, pi, pj, first)] + [cost(a, pi, pj, rows(k)) for k in range(1, len(candidates))]
         k = int(np.argmin(scores))
         if k:
             b = rows(k)
@@ -449,10 +460,10 @@ def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty:
     cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
     coarse = [_halve(first)]
     pi, pj, _ = dtw(ca, coarse[0], radius, penalty, crest, cjoint)
-    scores = [cost(ca[pi], pj, coarse[0])]
+    scores = [cost(ca, pi, pj, coarse[0])]
     for k in range(1, len(candidates)):
         coarse.append(_halve(rows(k)))   # the full-resolution rows are dropped again at once
-        scores.append(cost(ca[pi], pj, coarse[k]))
+        scores.append(cost(ca, pi, pj, coarse[k]))
     k = int(np.argmin(scores))
     if k:  # the coarse path again with the chosen rendition: the fine band follows its own warp
         pi, pj, _ = dtw(ca, coarse[k], radius, penalty, crest, cjoint)
@@ -555,10 +566,8 @@ def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
     m = b.shape[0]
     shifts = [int(round(t / FRAME)) for t in (-0.61, -0.37, 0.37, 0.61)]
     wrong = np.zeros(pi.size, np.float32)
-    ap = a[pi].astype(np.float32)
     for s in shifts:
-        jj = np.clip(pj + s, 0, m - 1)
-        wrong += np.linalg.norm(ap - b[jj].astype(np.float32), axis=1)
+        wrong += path_distances(a, b, pi, np.clip(pj + s, 0, m - 1))
     wrong /= len(shifts)
     ratio_num = np.bincount(pj, weights=pc, minlength=m)
     ratio_den = np.bincount(pj, weights=wrong, minlength=m)
@@ -607,7 +616,8 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
     from .speech import espeak
 
     symbols: list[TimedSymbol] = []
-    ceps, energy = [], []
+    ceps: list[list[np.ndarray]] = [[] for _ in warps]
+    energy = []
     offset = 0
     sr = 22050
     for a, b in _chunks(script.text):
@@ -625,16 +635,17 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
             end = events[i + 1].sample if i + 1 < len(events) else n
             symbols.append(TimedSymbol(ev.ipa, (offset + ev.sample) / sr, (offset + end) / sr, ev.char + a))
         c, e = _raw_frames(_resample_blocks(x, sr, RATE), int(round(padded * RATE / sr)), warps)
-        ceps.append(c.astype(np.float16))
+        for w in range(len(warps)):
+            ceps[w].append(c[w].astype(np.float16))
         energy.append(e)
         offset += padded
         del raw, x
     energy = np.concatenate(energy)
     per_warp = []
     for w in range(len(warps)):
-        per_warp.append(np.concatenate([c[w] for c in ceps]))
-    del ceps
-    feats = _normalise(per_warp[0].astype(np.float32), energy)
+        per_warp.append(np.concatenate(ceps[w]))
+        ceps[w] = None
+    feats = _normalise(per_warp[0], energy)
     if len(warps) > 1:
         feats = [feats] + [Rendition(c, energy) for c in per_warp[1:]]
     utt = build_utterance(script, symbols, phoneset, samples=np.zeros(0, np.float32), sample_rate=sr,
@@ -722,6 +733,12 @@ def _liquid_onsets(phones, starts: np.ndarray, phoneset: PhoneSet) -> np.ndarray
     return out
 
 
+def _peak(x: np.ndarray) -> float:
+    """Largest absolute sample, block by block (np.abs of an hour of audio would be a 300 MB copy)."""
+    step = 1 << 20
+    return max((float(np.abs(x[s:s + step]).max()) for s in range(0, x.size, step)), default=0.0)
+
+
 def _joints(phones, starts: np.ndarray) -> list[tuple[float, float]]:
     """Reference time ranges between consecutive words: last phone of one word to the (closure) start of the next."""
     out = []
@@ -753,7 +770,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     samples = np.asarray(samples, dtype=np.float32)
     duration = samples.size / sample_rate
     target = features(samples, sample_rate)
-    if target.frames < 5 or target.speech.sum() < 5 or float(np.abs(samples).max(initial=0.0)) < 1e-4:
+    if target.frames < 5 or target.speech.sum() < 5 or _peak(samples) < 1e-4:
         raise AudioError("the audio contains no speech (silence only): nothing to align the transcript to")
     ref_feats, ref = reference(script, phoneset, reference_voice, REFERENCE_RATE, warps=REFERENCE_WARPS)
     # speak the reference about as fast as the target: the warp then stays near the diagonal
@@ -761,6 +778,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     if abs(ratio - 1.0) > 0.12:
         new_rate = int(np.clip(round(REFERENCE_RATE * ratio), 80, 450))
         if new_rate != REFERENCE_RATE:
+            del ref_feats, ref   # an hour's reference is ~100 MB: not two at once
             ref_feats, ref = reference(script, phoneset, reference_voice, new_rate, warps=REFERENCE_WARPS)
     phones = ref.phones
     starts0 = np.array([p.start for p in phones])
