@@ -101,6 +101,7 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
             start, ipa = last.start, last.ipa
         phones.append(Phone(phone, ipa, start, end, word, stress))
 
+    symbols = _unmerge(symbols, sample_rate)
     cursor = 0.0
     engine_char, engine_word, begun = None, 0, set()
     for sym in symbols:
@@ -147,6 +148,26 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
     pauses = tuple((p.start, p.end) for p in phones if p.phone == "sil")
     return Utterance(script.text, samples, sample_rate, duration, tuple(phones), tuple(words), pauses,
                      voice, rate, pitch, backend, tuple(warnings))
+
+
+MERGED_SHARE = 0.4  # of the phoneme before, for one the engine reports with no duration
+
+
+def _unmerge(symbols: Sequence[TimedSymbol], sample_rate: int) -> list[TimedSymbol]:
+    """eSpeak folds a syllable-final l into its vowel ("sells", "mill") and reports the l with no duration,
+    at the next phoneme's start: the mouth would never show it. Such a phoneme takes the last part of the
+    one before (speech labels give a post-vocalic liquid 0.4–0.55 of the pair)."""
+    out = list(symbols)
+    for i in range(1, len(out)):
+        sym, prev = out[i], out[i - 1]
+        if sym.ipa and sym.end <= sym.start and prev.ipa and prev.end > prev.start and abs(prev.end - sym.start) < 1e-9:
+            cut = prev.end - MERGED_SHARE * (prev.end - prev.start)
+            if sample_rate:
+                cut = round(cut * sample_rate) / sample_rate
+            if prev.start < cut < prev.end:
+                out[i - 1] = TimedSymbol(prev.ipa, prev.start, cut, prev.char)
+                out[i] = TimedSymbol(sym.ipa, cut, prev.end, sym.char)
+    return out
 
 
 def word_timings(script: Script, phones: Sequence[Phone], confidence: Sequence[float] | None = None

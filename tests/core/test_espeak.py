@@ -28,7 +28,22 @@ def test_phone_boundaries_are_the_engines_own_events_to_the_sample(rules):
         if ev.ipa and ev.sample < raw.samples.size:
             assert ev.sample in starts, ev
     split = {s for p, s in zip(utt.phones, starts) if p.ipa and p.ipa not in {e.ipa for e in events}}
-    assert set(starts) - {e.sample for e in events} - {0} <= split
+    # a phoneme eSpeak reports with no duration takes the end of the one before: its start lies inside that
+    folded = [(a.sample, b.sample) for a, b, c in zip(events, events[1:], events[2:])
+              if b.ipa and b.sample == c.sample and a.sample < b.sample]
+    extra = set(starts) - {e.sample for e in events} - {0} - split
+    assert all(any(lo < x < hi for lo, hi in folded) for x in extra), extra
+
+
+def test_a_syllable_final_l_the_engine_folds_into_its_vowel_gets_time(rules):
+    raw = espeak.synthesize("sells")
+    zero = [b.ipa for b, c in zip(raw.events, raw.events[1:]) if b.ipa and b.sample == c.sample]
+    assert "l" in zero, "eSpeak reports this l with no duration"
+    _, utt = speak("sells", Settings(), rules)
+    ids = [p.phone for p in utt.phones if p.phone != "sil"]
+    assert ids == ["s", "eh", "l", "z"]
+    vowel, l = utt.phones[ids.index("eh") + 1], utt.phones[ids.index("l") + 1]
+    assert l.end - l.start == pytest.approx(0.4 * (l.end - vowel.start), abs=2 / raw.sample_rate)
 
 
 def test_audio_length_equals_the_last_phones_end(rules):
