@@ -43,6 +43,10 @@ REFERENCE_RATE = 175
 # male voice); each is scored along the first warp path and the best fitting one is aligned again. On the
 # held-out Festival female voice this did better than an eSpeak female variant (onset p90 62 ms against 70)
 REFERENCE_WARPS = (1.0, 0.9, 1.1, 1.2)
+# s: mapped boundaries move this much earlier. Labelled speech (Festival's diphone and HTS voices) puts a
+# boundary 7–15 ms before eSpeak's events and the spectral change; eSpeak's own renditions put it 2 ms before
+# ours. Half the labelled-speech lead serves both conventions within a few ms
+LABEL_LEAD = 0.005
 SNAP_REACH = 4          # frames: reference boundaries move to the largest spectral change this close
 
 
@@ -702,7 +706,7 @@ def spectral_snap(labels, starts, original, feats: Features, reach: int) -> np.n
     d = np.zeros(n + 1)
     d[2:n - 1] = np.linalg.norm(m[3:] - m[:-3], axis=1)[: n - 3]  # m[k+1] - m[k-2] at index k
     out = np.array(starts, np.float64)
-    shift = (WIN / 2 - HOP / 2) / RATE - FRAME / 2
+    shift = WIN / 2 / RATE - FRAME / 2   # the change between frames k-2 and k+1 is centred here past k * FRAME
     for i in range(1, len(labels)):
         if labels[i] == "sil" or labels[i - 1] == "sil" or out[i] != original[i]:
             continue
@@ -791,7 +795,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     closed = (starts0 - moved)[(starts0 - moved) > FRAME]
     spans = [(w.start, w.end) for w in ref.words]
     al = warp(target, ref_feats, edges, spans, joints=_joints(phones, moved))
-    times = np.clip(al.boundaries, 0.0, duration)
+    times = np.clip(al.boundaries - LABEL_LEAD, 0.0, duration)
     times[0], times[-1] = 0.0, duration
     out = _fit_pauses([(p.phone, p.ipa, p.word, p.stress) for p in phones], times, al, duration)
     # a stop after silence starts with a closure the audio cannot show (silence either way): give it the
