@@ -33,10 +33,11 @@ JOINT_PAUSE = 0.17      # s: silences at least this long fall between words (sho
 JOINT_SLACK = 4         # frames either side of a reference word boundary where a pause may fall
 PAUSE_COST = 1.0        # × median frame distance: a pause frame aligned inside a word of the reference
 CONFIDENCE_THRESHOLD = 0.5
+CONFIDENCE_SHIFTS = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)  # s: reference offsets a word is compared against
 # a line whose median word confidence is below this is reported as not matching its audio: on the eval sets
 # 95 % of lines aligned to another sentence's audio fall below it, and 95 % of correct ones stay above
-MISMATCH_MEDIAN = 0.4
-RATIO_GOOD, RATIO_BAD = 0.58, 0.90  # path cost / mismatched cost → confidence 1 and 0
+MISMATCH_MEDIAN = 0.25
+RATIO_GOOD, RATIO_BAD = 0.72, 1.04  # path cost / mismatched cost → confidence 1 and 0
 REFERENCE_VOICE = "en-us"
 REFERENCE_RATE = 175
 # frequency warps of the reference (vocal-tract length: 1.2 ≈ a woman's or a child's formants against eSpeak's
@@ -144,7 +145,11 @@ _DCT = (np.cos(np.pi / N_MELS * (np.arange(N_MELS)[None, :] + 0.5) * np.arange(N
         * np.sqrt(2.0 / N_MELS)).astype(np.float32)
 _LIFTER = (1 + 11.0 * np.sin(np.pi * np.arange(N_CEPS) / 22.0)).astype(np.float32)
 _WINDOW = np.hamming(WIN).astype(np.float32)
-_BAND = (np.fft.rfftfreq(NFFT, 1.0 / RATE) >= 100) & (np.fft.rfftfreq(NFFT, 1.0 / RATE) <= FMAX)
+_FREQS = np.fft.rfftfreq(NFFT, 1.0 / RATE)
+# frame energy for the speech mask: the pre-emphasis undone and only 100 Hz–4 kHz, where voiced speech has its
+# energy (a pre-emphasised full band is dominated by white noise: 7 dB between speech and pauses at 20 dB SNR)
+_LEVEL = (_FREQS >= 100) & (_FREQS <= 4000)
+_DEEMPH = (1.0 / np.abs(1.0 - 0.97 * np.exp(-2j * np.pi * _FREQS / RATE)) ** 2)[_LEVEL].astype(np.float32)
 
 
 def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
@@ -166,7 +171,7 @@ def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
             b = min(a + 4096, count)
             frames = np.lib.stride_tricks.sliding_window_view(buf[a * HOP:(b - 1) * HOP + WIN], WIN)[::HOP]
             power = np.abs(np.fft.rfft(frames * _WINDOW, NFFT)) ** 2
-            energy[done + a:done + b] = 10.0 * np.log10(power[:, _BAND].sum(axis=1) + 1e-10)
+            energy[done + a:done + b] = 10.0 * np.log10(power[:, _LEVEL] @ _DEEMPH + 1e-10)
             power = power.astype(np.float32)
             for w, bank in enumerate(banks):
                 logmel = np.log(power @ bank.T + 1e-8)
@@ -567,26 +572,31 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
 
 
 def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
+    """Per span: its path cost over the cost of the same target frames against reference frames a quarter
+    to one second away, the best such shift (a transcript that is not what is spoken fits about as well
+    shifted as where the warp put it; the right one fits clearly better where it is)."""
     m = b.shape[0]
-    shifts = [int(round(t / FRAME)) for t in (-0.61, -0.37, 0.37, 0.61)]
-    wrong = np.zeros(pi.size, np.float32)
-    for s in shifts:
-        wrong += path_distances(a, b, pi, np.clip(pj + s, 0, m - 1))
-    wrong /= len(shifts)
-    ratio_num = np.bincount(pj, weights=pc, minlength=m)
-    ratio_den = np.bincount(pj, weights=wrong, minlength=m)
-    cum_num = np.concatenate(([0.0], np.cumsum(ratio_num)))
-    cum_den = np.concatenate(([0.0], np.cumsum(ratio_den)))
-    out = np.zeros(len(spans))
-    for w, (s, e) in enumerate(spans):
+    bounds = []
+    for s, e in spans:
         a0 = int(np.searchsorted(r_idx, int(s / FRAME)))
         a1 = max(int(np.searchsorted(r_idx, int(math.ceil(e / FRAME)))), a0 + 1)
-        a0, a1 = min(a0, m - 1), min(a1, m)
-        num = cum_num[a1] - cum_num[a0]
-        den = cum_den[a1] - cum_den[a0]
-        out[w] = num / den if den > 0 else 1.0
-    # Measured on the CI set and two Festival cases: the ratio has median 0.56 (p90 0.79) on words that are
-    # spoken as written and median 0.84 (p10 0.66) when the transcript is another sentence.
+        bounds.append((min(a0, m - 1), min(a1, m)))
+    lo_b = np.array([x[0] for x in bounds], np.int64)
+    hi_b = np.array([x[1] for x in bounds], np.int64)
+
+    def per_span(weights):
+        cum = np.concatenate(([0.0], np.cumsum(np.bincount(pj, weights=weights, minlength=m))))
+        return cum[hi_b] - cum[lo_b]
+
+    num = per_span(pc)
+    den = np.full(len(spans), np.inf)
+    for t in CONFIDENCE_SHIFTS:
+        for sign in (-1, 1):
+            shifted = np.clip(pj + sign * int(round(t / FRAME)), 0, m - 1)
+            den = np.minimum(den, per_span(path_distances(a, b, pi, shifted)))
+    out = np.where(den > 0, num / np.where(den > 0, den, 1.0), 1.0)
+    # Measured on the CI set and two Festival cases: the ratio has median 0.73 (p90 0.96) on words that are
+    # spoken as written and median 1.03 (p10 0.85) when the transcript is another sentence.
     return np.clip((RATIO_BAD - out) / (RATIO_BAD - RATIO_GOOD), 0.0, 1.0)
 
 

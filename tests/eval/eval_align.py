@@ -122,6 +122,9 @@ FESTIVAL_PHONES = {"pau": "sil", "h#": "sil", "#": "sil", "axr": "er", "el": "l"
                    "aa": "aa", "ai": "ay", "au": "aw", "e": "eh", "e@": "eh", "ei": "ey", "i": "ih", "i@": "iy",
                    "ii": "iy", "o": "ao", "oi": "oy", "oo": "ao", "ou": "ow", "u": "uh", "u@": "uw", "uu": "uw",
                    "uh": "ah", "y": "y", "j": "y", "h": "hh", "dx": "dx"}
+FLITE_SETS = {"flite-test": [Case("flite:rms", 0, 0), Case("flite:awb", 0, 0, "pink", reverb=0.25),
+                             Case("flite:slt", 0, 0, "white", rate_out=44100, stereo=True),
+                             Case("flite:rms", 0, 0, "pink", speed=0.93)]}
 # dev voices (anything may be tuned on these) and a held-out test voice (report only)
 FESTIVAL_DEV = ("kal_diphone", "ked_diphone")
 FESTIVAL_TEST = ("cmu_us_slt_arctic_hts",)
@@ -169,6 +172,60 @@ def festival_synth(text: str, voice: str, phoneset) -> tuple[np.ndarray, int, li
     return x, int(sr), phones, words
 
 
+FLITE = "flite:"  # Case.voice prefix: a Flite voice (CMU Flite, clustergen/diphone), e.g. "flite:rms"
+# held out entirely: never tuned on, reported only (third synthesizer, three more speakers)
+FLITE_TEST = ("rms", "awb", "slt")
+
+
+def flite_available() -> bool:
+    import shutil
+
+    return shutil.which("flite") is not None
+
+
+def flite_synth(text: str, voice: str, rules) -> tuple[np.ndarray, int, list, list]:
+    """Flite renders ``text``: samples, rate, phones (id, start, end, word) and word starts. Flite prints its
+    segments' end times but not its words: a segment's word is that of the eSpeak phone it matches (same
+    phone id, in order); a word whose first phone has no match has no start (None) and is not scored."""
+    import subprocess
+    import tempfile
+
+    import soundfile as sf
+
+    with tempfile.TemporaryDirectory() as tmp:
+        wav = Path(tmp) / "f.wav"
+        out = subprocess.run(["flite", "-voice", voice, "-psdur", "-t", text, "-o", str(wav)],
+                             capture_output=True, text=True, timeout=120).stdout
+        x, sr = sf.read(str(wav), dtype="float64")
+    if x.ndim == 2:
+        x = x.mean(axis=1)
+    phones, t0 = [], 0.0
+    for item in out.split():
+        name, _, end = item.rpartition(":")
+        ph = FESTIVAL_PHONES.get(name, name)
+        ph = ph if ph in rules.phoneset.ids else (rules.phoneset.canonical(ph) or "sil")
+        phones.append([ph, t0, float(end), None])
+        t0 = float(end)
+    script, ours = speak(text, Settings(), rules)
+    mine = [p for p in ours.phones if p.phone != "sil"]
+    theirs = [i for i, p in enumerate(phones) if p[0] != "sil"]
+    sm = difflib.SequenceMatcher(a=[p.phone for p in mine], b=[phones[i][0] for i in theirs], autojunk=False)
+    for blk in sm.get_matching_blocks():
+        for k in range(blk.size):
+            phones[theirs[blk.b + k]][3] = mine[blk.a + k].word
+    # unmatched segments take the word of the segment before (inside a word) or stay wordless at a gap
+    for i in range(1, len(phones)):
+        if phones[i][0] != "sil" and phones[i][3] is None and phones[i - 1][0] != "sil":
+            phones[i][3] = phones[i - 1][3]
+    first = {}
+    for k, p in enumerate(mine):
+        first.setdefault(p.word, k)
+    matched = {blk.a + k: theirs[blk.b + k] for blk in sm.get_matching_blocks() for k in range(blk.size)}
+    words = [phones[matched[first[w]]][1] if w in first and first[w] in matched else None
+             for w in range(len(script.words))]
+    return x, int(sr), [tuple(p) for p in phones], words
+
+
 _FESTIVAL_CACHE: dict = {}
 
 
@@ -181,11 +238,13 @@ def clean_energy(x: np.ndarray, sr: int) -> np.ndarray:
 def render(text: str, case: Case, rules, seed: int):
     """Ground-truth (phones, words) in output time and the degraded audio."""
     rng = np.random.default_rng(seed)
-    if case.voice.startswith(FESTIVAL):
+    if case.voice.startswith((FESTIVAL, FLITE)):
         script = parse(text)
         key = (text, case.voice)
         if key not in _FESTIVAL_CACHE:
-            _FESTIVAL_CACHE[key] = festival_synth(text, case.voice[len(FESTIVAL):], rules.phoneset)
+            _FESTIVAL_CACHE[key] = (festival_synth(text, case.voice[len(FESTIVAL):], rules.phoneset)
+                                    if case.voice.startswith(FESTIVAL) else
+                                    flite_synth(text, case.voice[len(FLITE):], rules))
         x, sr, phones, words = _FESTIVAL_CACHE[key]
         x, phones, words = x.copy(), list(phones), list(words)
     else:
@@ -205,8 +264,9 @@ def render(text: str, case: Case, rules, seed: int):
         words = [first.get(i, w.start) for i, w in enumerate(utt.words)]
     if not phones or phones[0][1] > 0:
         phones.insert(0, ("sil", 0.0, phones[0][1] if phones else x.size / sr, None))
-    # a long pause before the middle word
-    k = len(words) // 2
+    # a long pause before the middle word (the nearest one with a known start)
+    known = [i for i, t in enumerate(words) if t is not None]
+    k = min(known, key=lambda i: abs(i - len(words) // 2))
     at = words[k]
     cut = int(round(at * sr))
     x = np.concatenate((x[:cut], np.zeros(int(case.pause * sr)), x[cut:]))
@@ -223,16 +283,16 @@ def render(text: str, case: Case, rules, seed: int):
             fixed.append(("sil", fixed[-1][2], s, None))
         fixed.append((ph, s, e, w))
     phones = fixed
-    words = [moved(t) for t in words]
+    words = [None if t is None else moved(t) for t in words]
     lead, tail = int(case.lead * sr), int(case.tail * sr)
     x = np.concatenate((np.zeros(lead), x, np.zeros(tail)))
     phones = [("sil", 0.0, case.lead, None)] + [(ph, s + case.lead, e + case.lead, w) for ph, s, e, w in phones]
     phones.append(("sil", phones[-1][2], x.size / sr, None))
-    words = [t + case.lead for t in words]
+    words = [None if t is None else t + case.lead for t in words]
     if case.speed != 1.0:  # play faster/slower: tempo, pitch and formants all scale
         x = resample(x.astype(np.float32), int(round(sr * case.speed)), sr).astype(np.float64)
         phones = [(ph, s / case.speed, e / case.speed, w) for ph, s, e, w in phones]
-        words = [t / case.speed for t in words]
+        words = [None if t is None else t / case.speed for t in words]
     if case.reverb:
         x = reverb(x, sr, case.reverb, rng)
     if case.noise:
@@ -278,9 +338,9 @@ def evaluate_case(text: str, case: Case, rules, seed: int) -> dict:
     mono = audio.mean(axis=1) if audio.ndim == 2 else audio
     t0 = time.perf_counter()
     utt = align_transcript(mono, sr, script, rules.phoneset)
-    conf = [w.confidence for w in utt.words]
+    conf = [w.confidence for w, g in zip(utt.words, gt_words) if g is not None]
     elapsed = time.perf_counter() - t0
-    signed = [w.start - g for w, g in zip(utt.words, gt_words)]
+    signed = [w.start - g for w, g in zip(utt.words, gt_words) if g is not None]
     onset = [abs(d) for d in signed]
     a = [(p.phone, p.start) for p in utt.phones if p.phone != "sil"]
     g = [(p[0], p[1]) for p in gt_phones if p[0] != "sil"]
@@ -334,10 +394,16 @@ def format_report(report: dict[str, dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--set", choices=("ci", "full", "festival", "festival-dev", "festival-test"), default="full")
+    p.add_argument("--set", choices=("ci", "full", "festival", "festival-dev", "festival-test", "flite-test"),
+                   default="full")
     p.add_argument("--json", type=Path)
     args = p.parse_args(argv)
-    if args.set.startswith("festival"):
+    if args.set == "flite-test":
+        if not flite_available():
+            print("flite is not on PATH: the Flite set is skipped")
+            return 0
+        report = run(FLITE_SETS, TEXTS)
+    elif args.set.startswith("festival"):
         if not festival_available():
             print("festival is not on PATH: the Festival sets are skipped")
             return 0
