@@ -13,6 +13,7 @@ import numpy as np
 
 from .errors import AudioError
 from .phonemes import PhoneSet
+from .resegment import resegment
 from .script import Script
 
 RATE = 16000            # analysis sample rate
@@ -808,6 +809,11 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     times = np.clip(al.boundaries - LABEL_LEAD, 0.0, duration)
     times[0], times[-1] = 0.0, duration
     out = _fit_pauses([(p.phone, p.ipa, p.word, p.stress) for p in phones], times, al, duration)
+    # the boundaries settle on the speaker's own spectra: phone models from this audio, a short Viterbi pass
+    ns, ne = resegment(target.mfcc, [o[0][0] for o in out], np.array([o[1] for o in out]),
+                       np.array([o[2] for o in out]), FRAME)
+    ns[0], ne[-1] = 0.0, duration
+    out = [(o[0], float(a), float(b)) for o, a, b in zip(out, ns, ne)]
     # a stop after silence starts with a closure the audio cannot show (silence either way): give it the
     # reference's typical closure (the median eSpeak closure of this transcript), so the lips close before
     # the release as they do inside speech

@@ -1,0 +1,142 @@
+"""Second alignment pass: phone models trained on the target audio itself, then a banded Viterbi re-segmentation.
+
+The warp against eSpeak places phones to within a few frames; the target's own spectra then decide the exact
+boundaries (a synthetic reference never sounds quite like the speaker).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+STATES = 2             # sub-states per phone (onset and offset part); silence has one
+BAND = 3
+ITERATIONS = 1
+MIN_FRAMES = 6         # frames a phone id needs to get a model of its own (else a broad one)
+VAR_FLOOR = 0.05       # × the utterance variance
+
+
+def _states(labels: Sequence[str], starts: np.ndarray, ends: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
+    """Sub-states (label, part) with their frame ranges, each phone split evenly."""
+    names, lo, hi = [], [], []
+    for lab, s, e in zip(labels, starts, ends):
+        k = 1 if lab == "sil" else STATES
+        edges = np.linspace(s, e, k + 1)
+        for part in range(k):
+            names.append((lab, part))
+            lo.append(edges[part])
+            hi.append(edges[part + 1])
+    return names, np.array(lo), np.array(hi)
+
+
+def _models(x: np.ndarray, names: list, lo: np.ndarray, hi: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Diagonal Gaussians per sub-state name from the frames currently assigned to it."""
+    s1 = np.zeros(x.shape[1])
+    s2 = np.zeros(x.shape[1])
+    for k in range(0, x.shape[0], 1 << 15):   # in blocks: ``x`` may be half floats for an hour
+        blk = x[k:k + (1 << 15)].astype(np.float64)
+        s1 += blk.sum(axis=0)
+        s2 += (blk ** 2).sum(axis=0)
+    gmu = s1 / max(x.shape[0], 1)
+    gvar = np.maximum(s2 / max(x.shape[0], 1) - gmu ** 2, 0.0) + 1e-6
+    sums: dict = {}
+    for name, a, b in zip(names, lo, hi):
+        a, b = int(round(a)), int(round(b))
+        if b <= a:
+            continue
+        seg = x[a:b].astype(np.float64)
+        s = sums.setdefault(name, [0, np.zeros(x.shape[1]), np.zeros(x.shape[1])])
+        s[0] += seg.shape[0]
+        s[1] += seg.sum(axis=0)
+        s[2] += (seg ** 2).sum(axis=0)
+    models = {}
+    for name, (n, s1, s2) in sums.items():
+        if n < MIN_FRAMES:
+            continue
+        mu = s1 / n
+        var = np.maximum(s2 / n - mu ** 2, VAR_FLOOR * gvar)
+        # shrink towards the utterance's spread when there are few frames
+        w = n / (n + MIN_FRAMES)
+        var = w * var + (1 - w) * gvar
+        models[name] = (mu, var)
+    return models, gmu, gvar
+
+
+def _loglik(x: np.ndarray, mu: np.ndarray, var: np.ndarray) -> np.ndarray:
+    return -0.5 * (((x - mu) ** 2) / var + np.log(var)).sum(axis=1)
+
+
+def _viterbi(x: np.ndarray, names: list, models: dict, broad: tuple, wlo: np.ndarray,
+             whi: np.ndarray) -> np.ndarray:
+    """Best contiguous segmentation of frames 0..T-1 into the states in order; state s may only use frames
+    [wlo[s], whi[s]). Returns each state's first frame."""
+    t_total = x.shape[0]
+    n = len(names)
+    neg = -np.inf
+    prev_d = None
+    prev_lo = 0
+    entries = []
+    for s in range(n):
+        lo, hi = int(wlo[s]), int(whi[s])
+        mu, var = models.get(names[s], broad)
+        e = _loglik(x[lo:hi].astype(np.float32), mu, var)
+        c = np.cumsum(e)
+        c_prev = np.concatenate(([0.0], c[:-1]))
+        if s == 0:
+            p = np.full(hi - lo, neg)
+            if lo == 0:
+                p[0] = 0.0
+        else:
+            # entering state s at frame t: the previous state ended at t - 1
+            p = np.full(hi - lo, neg)
+            t = np.arange(lo, hi) - 1
+            ok = (t >= prev_lo) & (t < prev_lo + prev_d.size)
+            p[ok] = prev_d[t[ok] - prev_lo]
+        val = p - c_prev
+        acc = np.maximum.accumulate(val)
+        idx = np.where(val == acc, np.arange(hi - lo), 0)
+        entries.append((lo, np.maximum.accumulate(idx)))
+        prev_d = c + acc
+        prev_lo = lo
+    if prev_lo + prev_d.size < t_total or not np.isfinite(prev_d[t_total - 1 - prev_lo]):
+        return None
+    first = np.empty(n, np.int64)
+    t = t_total - 1
+    for s in range(n - 1, -1, -1):
+        lo, arg = entries[s]
+        u = lo + int(arg[t - lo])
+        first[s] = u
+        t = u - 1
+    return first
+
+
+def resegment(x: np.ndarray, labels: Sequence[str], starts: np.ndarray, ends: np.ndarray,
+              frame: float) -> tuple[np.ndarray, np.ndarray]:
+    """Re-segment phones ``labels`` (times ``starts``/``ends`` in s, contiguous, covering ``x``'s frames) on
+    the feature rows ``x``; returns new (starts, ends) in s. Falls back to the input where no path exists."""
+    t_total = x.shape[0]
+    if t_total < 4 or len(labels) == 0:
+        return starts, ends
+    names, lo, hi = _states(labels, np.asarray(starts) / frame, np.asarray(ends) / frame)
+    cur_lo, cur_hi = lo.copy(), hi.copy()
+    for _ in range(ITERATIONS):
+        models, gmu, gvar = _models(x, names, cur_lo, cur_hi)
+        wlo = np.clip(np.floor(cur_lo) - BAND, 0, t_total - 1).astype(np.int64)
+        whi = np.clip(np.ceil(cur_hi) + BAND, 1, t_total).astype(np.int64)
+        wlo[0] = 0
+        whi[-1] = t_total
+        first = _viterbi(x, names, models, (gmu, gvar * 4.0), wlo, whi)
+        if first is None:
+            break
+        cur_lo = first.astype(np.float64)
+        cur_hi = np.append(first[1:], t_total).astype(np.float64)
+    # back to phones: a phone starts where its first sub-state does
+    out_s, out_e = [], []
+    k = 0
+    for lab in labels:
+        parts = 1 if lab == "sil" else STATES
+        out_s.append(cur_lo[k] * frame)
+        out_e.append(cur_hi[k + parts - 1] * frame)
+        k += parts
+    return np.array(out_s), np.array(out_e)
