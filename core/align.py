@@ -33,7 +33,9 @@ STEP_PENALTY = 0.15     # × median frame distance, on every non-diagonal step
 JOINT_PAUSE = 0.17      # s: silences at least this long fall between words (shorter ones may be a stop's closure)
 JOINT_SLACK = 4         # frames either side of a reference word boundary where a pause may fall
 PAUSE_COST = 1.0        # × median frame distance: a pause frame aligned inside a word of the reference
-CONFIDENCE_THRESHOLD = 0.5
+# words below this are listed to the user: a fit no better than the worst tenth of correctly transcribed words
+# (confidence measures how well a word's audio fits its phones, not how exactly its onset is timed)
+CONFIDENCE_THRESHOLD = 0.25
 CONFIDENCE_SHIFTS = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)  # s: reference offsets a word is compared against
 # a line whose median word confidence is below this is reported as not matching its audio: on the eval sets
 # 95 % of lines aligned to another sentence's audio fall below it, and 95 % of correct ones stay above

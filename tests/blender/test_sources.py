@@ -321,20 +321,21 @@ def _fake_performance(confidences):
 
 def test_low_confidence_words_are_marked_and_reported(addon):
     props = addon.expressive_speech
-    perf = _fake_performance([0.9, 0.2, None, 0.49, 0.5])
+    t = CONFIDENCE_THRESHOLD
+    perf = _fake_performance([0.9, 0.1, None, t - 0.01, t])
     for i in range(5):
         props.last_words.add().name = f"w{i}"
     sources.remember_confidence(props, perf)
     assert [w.low_confidence for w in props.last_words] == [False, True, False, True, False]
     assert props.last_words[2].confidence == -1.0
     report = sources.confidence_report(perf)
-    assert report.startswith("2 word(s) aligned with low confidence") and "'w1' (0.20)" in report
+    assert report.startswith("2 word(s) aligned with low confidence") and "'w1' (0.10)" in report
     perf.warnings = ("2 word(s) aligned with low confidence: …",)
     assert sources.confidence_report(perf) is None  # the core's warning already names them
     layout = _Layout()
     speak_panels.SPEECH_PT_last_line.draw(SimpleNamespace(layout=layout), bpy.context)
     assert any("2 words aligned with low confidence" in t for t in layout.labels)
-    assert ("w1 (0.20)", "ERROR") in layout.icons and ("w0", "NONE") in layout.icons
+    assert ("w1 (0.10)", "ERROR") in layout.icons and ("w0", "NONE") in layout.icons
 
 
 # --- the panel ---------------------------------------------------------------------------------------

@@ -1,10 +1,12 @@
 """Alignment quality harness: eSpeak renditions with known phone times (other voices, rates, pitches, noise,
 reverb, silences, a long pause, tempo/formant perturbation) aligned back; onset, boundary and viseme figures.
 
-    python tests/eval/eval_align.py [--set ci|full|festival|festival-dev|festival-test] [--json out.json]
+    python tests/eval/eval_align.py [--set ci|full|festival|festival-dev|festival-test|flite-test] [--json out.json]
 
 The Festival sets (another synthesizer; ground truth from its Word/Segment relations) run only where `festival`
-is on PATH: tune on festival-dev (kal, ked diphone voices), report festival-test (slt, HTS) as held out.
+is on PATH: tune on festival-dev (kal, ked diphone voices), report festival-test (slt, HTS) as held out. The
+Flite set (a third synthesizer, three more speakers; its printed segment times) runs where `flite` is on PATH
+and is never tuned on.
 """
 
 from __future__ import annotations
