@@ -62,13 +62,22 @@ help:
 BPY_LIBS := libX11.so.6:libx11-6 libXrender.so.1:libxrender1 libXfixes.so.3:libxfixes3 \
             libXi.so.6:libxi6 libxkbcommon.so.0:libxkbcommon0 libSM.so.6:libsm6 \
             libXext.so.6:libxext6 libGL.so.1:libgl1
+# Other synthesizers for the alignment eval (tests/eval: Festival dev/test voices, Flite): test data only, never
+# needed by the extension; when they cannot be installed those eval tests are skipped, with a warning here.
+EVAL_PKGS := festival festvox-kallpc16k festvox-kdlpc16k festvox-us-slt-hts flite
 sysdeps:
 	@missing=""; for pair in $(BPY_LIBS); do lib=$${pair%%:*}; pkg=$${pair##*:}; \
 	  ldconfig -p | grep -q "$$lib" || missing="$$missing $$pkg"; done; \
+	if [ "$$(id -u)" -eq 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing system libraries for bpy:$$missing"; \
-	  if [ "$$(id -u)" -eq 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi; \
+	if ! command -v festival >/dev/null || ! command -v flite >/dev/null \
+	   || [ ! -d /usr/share/festival/voices/us/cmu_us_slt_arctic_hts ]; then \
+	  echo "installing the alignment eval's other synthesizers: $(EVAL_PKGS)"; \
+	  { $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $(EVAL_PKGS); } \
+	    || echo "warning: could not install $(EVAL_PKGS): the Festival/Flite eval tests will be skipped"; \
 	fi
 
 $(STAMP311):
@@ -107,7 +116,7 @@ test:
 # (through the editable install) and the core lane runs with a `bpy` stub
 # first on sys.path that refuses to import.
 NO_BPY := PYTHONPATH=$(ROOT)/tools/no_bpy
-test-core: $(STAMP311)
+test-core: sysdeps $(STAMP311)
 	@echo "=== core lane: import without bpy ==="
 	cd / && $(PYTHON311) -c "import expressive_speech.core, sys; assert 'bpy' not in sys.modules, 'the core imported bpy'; print('expressive_speech.core from', expressive_speech.core.__file__, '- bpy not imported')"
 	cd / && $(NO_BPY) $(PYTHON311) -c "import expressive_speech.core"
