@@ -432,11 +432,8 @@ def dtw(a: np.ndarray, b: np.ndarray, radius: int = RADIUS, penalty: float = STE
     n, m = a.shape[0], b.shape[0]
     if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
         return _band_dtw(a, b, np.zeros(n, np.int64), np.full(n, m, np.int64), penalty, rest, joint)
-    ca = _halve(a)
-    cb = _halve(b)
-    crest = None if rest is None else _halve_flags(rest, np.logical_and)
-    cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
-    pi, pj, _ = dtw(ca, cb, radius, penalty, crest, cjoint)
+    ca, crest, cjoint = _coarser(a, rest, joint)
+    pi, pj, _ = dtw(ca, _halve(b), radius, penalty, crest, cjoint)
     lo, hi = _windows_from_path(pi, pj, n, m, radius)
     return _band_dtw(a, b, lo, hi, penalty, rest, joint)
 
@@ -468,9 +465,7 @@ def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty:
             pi, pj, pc = dtw(a, b, radius, penalty, rest, joint)
             return pi, pj, pc, k, b
         return pi, pj, pc, 0, first
-    ca = _halve(a)
-    crest = None if rest is None else _halve_flags(rest, np.logical_and)
-    cjoint = None if joint is None else _halve_flags(joint, np.logical_or)
+    ca, crest, cjoint = _coarser(a, rest, joint)
     coarse = [_halve(first)]
     pi, pj, _ = dtw(ca, coarse[0], radius, penalty, crest, cjoint)
     scores = [cost(ca, pi, pj, coarse[0])]
@@ -484,6 +479,13 @@ def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty:
     b = rows(k) if k else first
     lo, hi = _windows_from_path(pi, pj, n, m, radius)
     return (*_band_dtw(a, b, lo, hi, penalty, rest, joint), k, b)
+
+
+def _coarser(a: np.ndarray, rest: np.ndarray | None, joint: np.ndarray | None):
+    """The next coarser level: ``a`` at half the frames, a pause row only where both halves are, a joint
+    column where either is."""
+    return (_halve(a), None if rest is None else _halve_flags(rest, np.logical_and),
+            None if joint is None else _halve_flags(joint, np.logical_or))
 
 
 def _halve_flags(x: np.ndarray, op) -> np.ndarray:
@@ -861,14 +863,12 @@ def _fit_pauses(labels: list, times: np.ndarray, al: Alignment, duration: float)
     # a phone the warp puts deeper into the pause is cut at the pause's start (+ trust) or starts at its end
     # less ONSET_LEAD (the mask hears an onset a frame or two late)
     trust = PAUSE_KEEP / 2
-    lag, lead = trust, ONSET_LEAD
     for ps0, pe0 in regions:
         ps = ps0 if ps0 <= 0.0 else ps0 + trust
         pe = pe0 if pe0 >= duration - 1e-9 else pe0 - trust
         if pe <= ps:
             continue
-        cs = ps0 if ps0 <= 0.0 else ps0 + lag
-        ce = pe0 if pe0 >= duration - 1e-9 else pe0 - lead
+        cs, ce = ps, (pe0 if pe0 >= duration - 1e-9 else pe0 - ONSET_LEAD)   # where clipped phones end / start
         hit = np.flatnonzero(speechy & (starts < pe) & (ends > ps))
         mid = 0.5 * (ps + pe)
         for k in hit:
