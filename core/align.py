@@ -57,7 +57,7 @@ SNAP_REACH = 4          # frames: reference boundaries move to the largest spect
 
 @dataclass(frozen=True)
 class Features:
-    """Per-frame (10 ms) normalised MFCC + deltas, frame energy in dB and the speech mask."""
+    """Per-frame (5 ms) normalised MFCC + deltas, frame energy in dB and the speech mask."""
 
     mfcc: np.ndarray       # (frames, 2 * N_CEPS) float16
     energy: np.ndarray     # (frames,) dB
@@ -159,7 +159,7 @@ _DEEMPH = (1.0 / np.abs(1.0 - 0.97 * np.exp(-2j * np.pi * _FREQS / RATE)) ** 2)[
 def _raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
                 warps: Sequence[float] = (1.0,)) -> tuple[np.ndarray, np.ndarray]:
     """Cepstra (lifted; one set per frequency warp, shape (warps, frames, N_CEPS)) and energy in dB of every
-    10 ms frame of a 16 kHz stream."""
+    5 ms frame of a 16 kHz stream."""
     n_frames = n_samples // HOP
     banks = [_MEL if w == 1.0 else _mel_filters(w) for w in warps]
     ceps = np.empty((len(banks), n_frames, N_CEPS), np.float32)
@@ -646,7 +646,7 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
             continue
         raw = espeak.synthesize(piece, voice, rate, 50)
         sr = raw.sample_rate
-        unit = HOP * sr // math.gcd(HOP * sr, RATE)  # whole 10 ms frames at the analysis rate
+        unit = HOP * sr // math.gcd(HOP * sr, RATE)  # whole 5 ms frames at the analysis rate
         n = raw.samples.size
         padded = -(-max(n, 1) // unit) * unit
         x = np.pad(raw.samples, (0, padded - n))
@@ -684,7 +684,7 @@ def closure_onsets(phones: Sequence[tuple[str, float, float]], energy: np.ndarra
 
     eSpeak times a stop from its release and leaves the closure's silence in the phone before; speech
     labelling (and the lips: the b/m/p closure *is* the mouth shape) counts the closure as part of the stop.
-    ``phones`` are (id, start, end) over the audio whose 10 ms frame energies (dB) are ``energy``.
+    ``phones`` are (id, start, end) over the audio whose 5 ms frame energies (dB) are ``energy``.
     """
     starts = np.array([p[1] for p in phones], np.float64)
     for i in range(1, len(phones)):

@@ -236,7 +236,7 @@ _FESTIVAL_CACHE: dict = {}
 
 
 def clean_energy(x: np.ndarray, sr: int) -> np.ndarray:
-    """10 ms frame energies (dB) of the undegraded rendition, as the aligner computes them."""
+    """5 ms frame energies (dB) of the undegraded rendition, as the aligner computes them."""
     n16 = int(round(x.size * _align.RATE / sr))
     return _align._raw_frames(_align._resample_blocks(x.astype(np.float32), sr, _align.RATE), n16)[1]
 
