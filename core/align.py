@@ -44,10 +44,11 @@ RATIO_GOOD, RATIO_BAD = 0.72, 1.04  # path cost / mismatched cost → confidence
 REFERENCE_VOICE = "en-us"
 REFERENCE_RATE = 175
 # frequency warps of the reference (vocal-tract length: 1.2 ≈ a woman's formants against eSpeak's male voice,
-# 1.35 a child's); each is scored along the coarse warp path and the best fitting one is aligned. On the held-out
-# Festival female voice this did better than an eSpeak female variant (onset p90 62 ms against 70); 1.35 took a
-# child-like voice (Festival slt and Flite slt with formants ×1.25–1.3) from onset p90 108 ms to 50
-REFERENCE_WARPS = (1.0, 0.9, 1.1, 1.2, 1.35)
+# 1.35 a child's, 0.8 a very deep voice); each is scored along the coarse warp path and the best fitting one
+# is aligned. On the held-out Festival female voice this did better than an eSpeak female variant (onset p90
+# 62 ms against 70); 1.35 took a child-like voice (Festival and Flite slt, formants ×1.25–1.3) from onset p90
+# 108 ms to 50, and 0.8 a very deep one (Flite awb ×0.75) from 110 ms to 52
+REFERENCE_WARPS = (1.0, 0.8, 0.9, 1.1, 1.2, 1.35)
 # s: mapped boundaries move this much earlier. Labelled speech (Festival's diphone and HTS voices) puts a
 # boundary 7–15 ms before eSpeak's events and the spectral change; eSpeak's own renditions put it 2 ms before
 # ours. Half the labelled-speech lead serves both conventions within a few ms

@@ -1,7 +1,7 @@
 """Alignment quality harness: eSpeak renditions with known phone times (other voices, rates, pitches, noise,
 reverb, silences, a long pause, tempo/formant perturbation) aligned back; onset, boundary and viseme figures.
 
-    python tests/eval/eval_align.py [--set ci|full|festival|festival-dev|festival-test|flite-test|child-like]
+    python tests/eval/eval_align.py [--set ci|full|festival|festival-dev|festival-test|flite-test|voice-range]
                                     [--json out.json]
 
 The Festival sets (another synthesizer; ground truth from its Word/Segment relations) run only where `festival`
@@ -128,9 +128,12 @@ FESTIVAL_PHONES = {"pau": "sil", "h#": "sil", "#": "sil", "axr": "er", "el": "l"
 FLITE_SETS = {"flite-test": [Case("flite:rms", 0, 0), Case("flite:awb", 0, 0, "pink", reverb=0.25),
                              Case("flite:slt", 0, 0, "white", rate_out=44100, stereo=True),
                              Case("flite:rms", 0, 0, "pink", speed=0.93)]}
-# a child's vocal tract: the held-out female voices played 1.25–1.3 × faster (formants, pitch and tempo all up)
-CHILD_SETS = {"child-like": [Case("festival:cmu_us_slt_arctic_hts", 0, 0, speed=1.25),
-                             Case("flite:slt", 0, 0, "pink", speed=1.3)]}
+# voices far from eSpeak's: held-out voices played faster or slower (formants, pitch and tempo all scale): a
+# child's vocal tract (female ×1.25–1.3), a very deep voice (×0.75), fast male speech (×1.3), slow female (×0.8)
+RANGE_SETS = {"child-like": [Case("festival:cmu_us_slt_arctic_hts", 0, 0, speed=1.25),
+                             Case("flite:slt", 0, 0, "pink", speed=1.3)],
+              "deep-fast-slow": [Case("flite:awb", 0, 0, speed=0.75), Case("festival:kal_diphone", 0, 0, speed=1.3),
+                                 Case("festival:cmu_us_slt_arctic_hts", 0, 0, speed=0.8)]}
 # dev voices (anything may be tuned on these) and a held-out test voice (report only)
 FESTIVAL_DEV = ("kal_diphone", "ked_diphone")
 FESTIVAL_TEST = ("cmu_us_slt_arctic_hts",)
@@ -401,14 +404,14 @@ def format_report(report: dict[str, dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--set", choices=("ci", "full", "festival", "festival-dev", "festival-test", "flite-test",
-                                     "child-like"), default="full")
+                                     "voice-range"), default="full")
     p.add_argument("--json", type=Path)
     args = p.parse_args(argv)
-    if args.set in ("flite-test", "child-like"):
+    if args.set in ("flite-test", "voice-range"):
         if not (flite_available() and festival_available()):
             print("flite or festival is not on PATH: the set is skipped")
             return 0
-        report = run(FLITE_SETS if args.set == "flite-test" else CHILD_SETS, TEXTS)
+        report = run(FLITE_SETS if args.set == "flite-test" else RANGE_SETS, TEXTS)
     elif args.set.startswith("festival"):
         if not festival_available():
             print("festival is not on PATH: the Festival sets are skipped")
