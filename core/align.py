@@ -3,6 +3,7 @@ transcript whose phone times are known; reference phone boundaries are mapped th
 
 from __future__ import annotations
 
+import bisect
 import math
 import re
 from array import array
@@ -11,7 +12,7 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from .errors import AudioError
+from .errors import AudioError, SpeechError
 from .phonemes import PhoneSet
 from .resegment import resegment
 from .script import Script
@@ -218,7 +219,7 @@ def speech_mask(energy: np.ndarray) -> np.ndarray:
     threshold = floor + max(0.3 * (top - floor), 6.0)
     loud = energy > threshold
     # close 1–2 frame gaps and drop isolated clicks
-    k = np.convolve(loud.astype(np.int8), np.ones(5, np.int8), "same")
+    k = np.convolve(loud.astype(np.int8), np.ones(5, np.int8), "full")[2:-2]  # ("same" pads short input to 5)
     return (k >= 3) | (loud & (k >= 2))
 
 
@@ -565,6 +566,16 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
     frac = np.where(inside, frac, 0.0)
     pos = np.minimum(pos, m - 1)
     ti = first[pos] + frac * (last[pos] + 1 - first[pos])
+    # reference frames sharing one target frame (a horizontal run) share it in order, not all from its start
+    n_t = int(pi.max()) + 1 if pi.size else 0
+    cmin = np.full(n_t, m, np.int64)
+    cmax = np.full(n_t, -1, np.int64)
+    np.minimum.at(cmin, pi, pj)
+    np.maximum.at(cmax, pi, pj)
+    single = first[pos] == last[pos]
+    row = np.where(single, first[pos], 0)
+    run = np.where(single, cmax[row] - cmin[row] + 1, 1)
+    ti = np.where(single & (run > 1), first[pos] + (pos - cmin[row] + frac) / np.maximum(run, 1), ti)
     tk = np.clip(np.floor(ti).astype(np.int64), 0, t_idx.size - 1)
     tf = ti - tk
     target_frames = t_idx[tk] + tf
@@ -616,9 +627,23 @@ def _chunks(text: str) -> list[tuple[int, int]]:
     """Character ranges of ``text`` split after sentence ends, each about CHUNK_CHARS long."""
     if len(text) <= CHUNK_CHARS:
         return [(0, len(text))]
-    cuts = [m.end() for m in re.finditer(r"[.!?;:]+[\"')\]]*\s+", text)]
+    ends = [m.end() for m in re.finditer(r"[.!?;:]+[\"')\]]*\s+", text)]
+    # unpunctuated text (a speech recogniser's transcript) is cut after a comma, else after a space
+    commas = [m.end() for m in re.finditer(r",\s+", text)]
+    spaces = [m.end() for m in re.finditer(r"\s+", text)]
     out, start = [], 0
-    for c in cuts:
+    while len(text) - start > 2 * CHUNK_CHARS:
+        for cuts in (ends, commas, spaces):
+            i = bisect.bisect_left(cuts, start + CHUNK_CHARS)
+            if i < len(cuts) and cuts[i] <= start + 2 * CHUNK_CHARS:
+                out.append((start, cuts[i]))
+                start = cuts[i]
+                break
+        else:
+            out.append((start, start + 2 * CHUNK_CHARS))   # one 1600-character word: cut anyway
+            start += 2 * CHUNK_CHARS
+    rest = [c for c in ends if c - start >= CHUNK_CHARS and c < len(text)]
+    for c in rest:
         if c - start >= CHUNK_CHARS:
             out.append((start, c))
             start = c
@@ -790,10 +815,16 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
 
     samples = np.asarray(samples, dtype=np.float32)
     duration = samples.size / sample_rate
+    if duration < 0.1:
+        raise AudioError(f"the audio is {1000 * duration:.0f} ms long: too short to hold speech to align")
     target = features(samples, sample_rate)
     if target.frames < 5 or target.speech.sum() < 5 or _peak(samples) < 1e-4:
         raise AudioError("the audio contains no speech (silence only): nothing to align the transcript to")
+    if not any(ch.isalnum() for ch in script.text):
+        raise SpeechError(f"the transcript {script.text!r} has no words to align (only punctuation or spaces)")
     ref_feats, ref = reference(script, phoneset, reference_voice, REFERENCE_RATE, warps=REFERENCE_WARPS)
+    if not any(p.phone != "sil" for p in ref.phones) or _speech_frames(ref_feats[0]) < 5:
+        raise SpeechError(f"the transcript {script.text!r} gives nothing to speak: no phones to align")
     # speak the reference about as fast as the target: the warp then stays near the diagonal
     ratio = _speech_frames(ref_feats[0]) / _speech_frames(target)
     if abs(ratio - 1.0) > 0.12:
@@ -862,7 +893,8 @@ def _fit_pauses(labels: list, times: np.ndarray, al: Alignment, duration: float)
     # the speech mask finds a pause's edges a little inside it (weak onsets and decays under its threshold):
     # within half the kept margin the warp decides, not the mask
     # a phone the warp puts deeper into the pause is cut at the pause's start (+ trust) or starts at its end
-    # less ONSET_LEAD (the mask hears an onset a frame or two late)
+    # less ONSET_LEAD (soft onsets — fricatives, h — sit under the mask's threshold, while a sharp one is found
+    # up to a window early; 20 ms did best on the eval sets)
     trust = PAUSE_KEEP / 2
     for ps0, pe0 in regions:
         ps = ps0 if ps0 <= 0.0 else ps0 + trust
@@ -887,10 +919,11 @@ def _fit_pauses(labels: list, times: np.ndarray, al: Alignment, duration: float)
                 earlier = any(times[j + 1] <= ps + 1e-9 for j in mates)
                 if later != earlier:
                     side = "after" if later else "before"
+            # (at least a frame each: a phone mapped into the silence is kept, not dropped)
             if side == "before":
-                starts[k], ends[k] = min(s, cs), cs
+                starts[k], ends[k] = min(s, cs - FRAME), cs
             else:
-                starts[k], ends[k] = ce, max(e, ce)
+                starts[k], ends[k] = ce, max(e, ce + FRAME)
     # rebuild a contiguous sequence: speech phones keep their times, gaps become silence
     out = []
     cursor = 0.0

@@ -107,3 +107,33 @@ def test_a_stop_starts_at_its_closure_not_at_eSpeak_s_release():
     # after silence there is no closure to see: left where it is; nor is a non-stop moved
     assert align.closure_onsets([("sil", 0.0, 0.3), ("k", 0.3, 0.4)], energy)[1] == 0.3
     assert align.closure_onsets([("aa", 0.0, 0.3), ("s", 0.3, 0.4)], energy)[1] == 0.3
+
+
+def test_too_short_audio_and_a_wordless_transcript_are_clear_errors(rules):
+    _, gt = speak("Hello there.", Settings(), rules)
+    with pytest.raises(align.AudioError, match="too short"):
+        align.align_transcript(gt.samples[:gt.sample_rate // 50], gt.sample_rate, parse("Hello"), rules.phoneset)
+    for text in ("...", "— …", "(...)"):
+        with pytest.raises(align.SpeechError, match="no words|nothing to speak"):
+            align.align_transcript(gt.samples, gt.sample_rate, parse(text), rules.phoneset)
+
+
+def test_an_unpunctuated_transcript_is_spoken_in_pieces():
+    text = "and then we went on " * 400
+    chunks = align._chunks(text)
+    assert chunks[0][0] == 0 and chunks[-1][1] == len(text)
+    assert all(a[1] == b[0] for a, b in zip(chunks, chunks[1:]))
+    assert max(e - s for s, e in chunks) <= 2 * align.CHUNK_CHARS
+    assert all(text[e - 1] == " " for _, e in chunks[:-1])  # cut between words
+
+
+def test_a_phone_the_warp_maps_into_a_pause_is_kept():
+    # word 1 ("k ae t") after a pause 1.0–1.5 s: the warp put its k at 1.44–1.47, inside the pause's edge
+    labels = [("sil", "", None, None), ("ax", "", 0, None), ("sil", "", None, None), ("k", "", 1, None),
+              ("ae", "", 1, None), ("t", "", 1, None), ("sil", "", None, None)]
+    times = np.array([0.0, 0.5, 1.0, 1.44, 1.47, 1.7, 1.8, 3.0])
+    al = align.Alignment(times, np.ones(2), ((0.0, 0.5), (1.0, 1.5), (1.8, 3.0)), (0.5, 1.8))
+    out = align._fit_pauses(labels, times, al, 3.0)
+    ids = [lab[0] for lab, _, _ in out]
+    assert ids == ["sil", "ax", "sil", "k", "ae", "t", "sil"]
+    assert all(e > s for _, s, e in out)
