@@ -459,14 +459,12 @@ def dtw_best(a: np.ndarray, candidates: Sequence, radius: int = RADIUS, penalty:
     if len(candidates) == 1:
         return (*dtw(a, first, radius, penalty, rest, joint), 0, first)
     if n * m <= FULL_CELLS or min(n, m) < 4 * radius:
+        every = [rows(k) for k in range(len(candidates))]   # a short problem: all fit in memory at once
         pi, pj, pc = dtw(a, first, radius, penalty, rest, joint)
-        scores = [cost(a, pi, pj, first)] + [cost(a, pi, pj, rows(k)) for k in range(1, len(candidates))]
-        k = int(np.argmin(scores))
+        k = int(np.argmin([cost(a, pi, pj, c) for c in every]))
         if k:
-            b = rows(k)
-            pi, pj, pc = dtw(a, b, radius, penalty, rest, joint)
-            return pi, pj, pc, k, b
-        return pi, pj, pc, 0, first
+            pi, pj, pc = dtw(a, every[k], radius, penalty, rest, joint)
+        return pi, pj, pc, k, every[k]
     ca, crest, cjoint = _coarser(a, rest, joint)
     coarse = [_halve(first)]
     pi, pj, _ = dtw(ca, coarse[0], radius, penalty, crest, cjoint)
@@ -515,16 +513,17 @@ class Alignment:
     confidence: np.ndarray            # per reference span given in ``spans``
     pauses: tuple[tuple[float, float], ...]   # long silences found in the target (s)
     speech: tuple[float, float]       # first and last speech time in the target
-    cost: float = 0.0                 # mean frame distance along the warp path (lower: the reference fits better)
 
 
 def _frame_times_to_index(t: np.ndarray) -> np.ndarray:
     return np.asarray(t, dtype=np.float64) / FRAME
 
 
-def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Sequence[tuple[float, float]],
-         radius: int = RADIUS, joints: Sequence[tuple[float, float]] | None = None) -> Alignment:
-    """Align ``target`` to ``reference`` and map ``ref_times`` (s) to target times; confidence per span.
+def warp(target: Features, reference: Features | Sequence[Features | Rendition], ref_times: np.ndarray,
+         spans: Sequence[tuple[float, float]], radius: int = RADIUS,
+         joints: Sequence[tuple[float, float]] | None = None) -> Alignment:
+    """Align ``target`` to ``reference`` (or the best fitting of several renditions: Features, then Renditions)
+    and map ``ref_times`` (s) to target times; confidence per span.
 
     ``joints``: reference time ranges (s) between words; the target's long pauses are kept to them and to
     the reference's own silences (a speaker pauses between words, not inside one).
@@ -586,7 +585,7 @@ def warp(target: Features, reference: Features, ref_times: np.ndarray, spans: Se
     pauses = tuple((float(s * FRAME), float(e * FRAME)) for s, e in t_runs)
     sp = np.flatnonzero(target.speech)
     speech = (float(sp[0] * FRAME), float((sp[-1] + 1) * FRAME)) if sp.size else (0.0, frames_t)
-    return Alignment(np.minimum(times, frames_t), conf, pauses, speech, float(pc.mean()) if pc.size else 0.0)
+    return Alignment(np.minimum(times, frames_t), conf, pauses, speech)
 
 
 def _confidence(a, b, pi, pj, pc, r_idx, spans) -> np.ndarray:
@@ -642,8 +641,7 @@ def _chunks(text: str) -> list[tuple[int, int]]:
         else:
             out.append((start, start + 2 * CHUNK_CHARS))   # one 1600-character word: cut anyway
             start += 2 * CHUNK_CHARS
-    rest = [c for c in ends if c - start >= CHUNK_CHARS and c < len(text)]
-    for c in rest:
+    for c in ends:
         if c - start >= CHUNK_CHARS:
             out.append((start, c))
             start = c
@@ -744,7 +742,7 @@ def spectral_snap(labels, starts, original, feats: Features, reach: int) -> np.n
     """Phone starts moved to the largest spectral change within ``reach`` frames (not stops' closures)."""
     m = feats.mfcc[:, :N_CEPS].astype(np.float32)
     n = m.shape[0]
-    # change between frame k-1 and k, centred on the time k * FRAME + half a frame shift of the window centre
+    # d[k]: the change from frame k-2 to frame k+1
     d = np.zeros(n + 1)
     d[2:n - 1] = np.linalg.norm(m[3:] - m[:-3], axis=1)[: n - 3]  # m[k+1] - m[k-2] at index k
     out = np.array(starts, np.float64)
