@@ -101,6 +101,12 @@ class _Engine:
         if self.sample_rate <= 0:
             self.close()
             raise BackendError(f"eSpeak NG failed to initialise with data at {data.decode()}")
+        # espeak_Initialize seeds eSpeak's noise generator (breath and frication of voice variants such as +f3)
+        # from the clock: the same line came out differently from one second to the next. A fixed seed makes
+        # the same text give the same audio every time (the API exists from eSpeak NG 1.51)
+        if hasattr(lib, "espeak_ng_SetRandSeed"):
+            lib.espeak_ng_SetRandSeed.argtypes = [ctypes.c_long]
+            lib.espeak_ng_SetRandSeed(1)
         self._chunks: list[bytes] = []
         self._events: list[PhonemeEvent] = []
         self._progress = None

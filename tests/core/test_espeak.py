@@ -160,3 +160,14 @@ def test_a_word_the_engine_places_early_keeps_its_phones(rules):
     _, utt = speak("a well-known man", Settings(), rules)
     words = [[p.phone for p in utt.phones if p.word == i] for i in range(3)]
     assert words[1][:2] == ["w", "eh"] and words[1][-2:] == ["ow", "n"] and words[2] == ["m", "ae", "n"]
+
+
+def test_the_same_line_is_the_same_audio_a_second_later(rules):
+    # eSpeak seeds its noise (breathy variants such as +f3) from the clock unless given a seed
+    import time
+
+    settings = Settings(voice="en-us+f3", rate=150, pitch=60)
+    _, first = speak("She sells sea shells.", settings, rules)
+    time.sleep(1.1)
+    _, again = speak("She sells sea shells.", settings, rules)
+    assert np.array_equal(first.samples, again.samples)
