@@ -11,6 +11,9 @@ from typing import Sequence
 import numpy as np
 
 STATES = 2             # sub-states per phone (onset and offset part); silence has one
+# frames: a boundary moves at most this far from where the warp put it. Measured on the Festival dev voices
+# (and checked on the held-out Festival and Flite sets): 3 frames (15 ms) and one pass gain 1–2 points of
+# viseme agreement; wider bands or more passes trade word-onset p90 for it
 BAND = 3
 ITERATIONS = 1
 MIN_FRAMES = 6         # frames a phone id needs to get a model of its own (else a broad one)
@@ -68,9 +71,9 @@ def _loglik(x: np.ndarray, mu: np.ndarray, var: np.ndarray) -> np.ndarray:
 
 
 def _viterbi(x: np.ndarray, names: list, models: dict, broad: tuple, wlo: np.ndarray,
-             whi: np.ndarray) -> np.ndarray:
+             whi: np.ndarray) -> np.ndarray | None:
     """Best contiguous segmentation of frames 0..T-1 into the states in order; state s may only use frames
-    [wlo[s], whi[s]). Returns each state's first frame."""
+    [wlo[s], whi[s]). Returns each state's first frame (None when the windows leave no path)."""
     t_total = x.shape[0]
     n = len(names)
     neg = -np.inf
