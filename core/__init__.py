@@ -1,177 +1,92 @@
 """The core's one public surface: tagged text → Performance (audio, timed phones, shape-key tracks).
 
-Pure Python (numpy, soundfile, the bundled eSpeak NG); never imports bpy.
+Pure Python (numpy, soundfile, the bundled eSpeak NG); never imports bpy. Names load on first use
+(PEP 562), so importing the package costs nothing until the pipeline is needed.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from .animation import AnimationSettings, SettingsError, ShapeTracks, build_tracks
-from .coarticulation import RuleSet, coarticulate, load_rules
-from .errors import AudioError, BackendError, Cancelled, RuleError, SpeechError, TagError
-from .expressions import ExpressionRules, load_expressions
-from .phonemes import PhoneSet, load_phoneset
-from .rig import RigMatch, RigPreset, available_rigs, detect_rig, load_rig, normalise_name, rank_rigs
-from .script import EMOTIONS, Script, parse
-from .speech import BACKENDS, Phone, Utterance, WordTiming, synthesize
-from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track
+# public name -> (module relative to this package, name in it; None = the module itself)
+_EXPORTS: dict[str, tuple[str, str | None]] = {
+    # the pipeline
+    **{name: (".pipeline", name) for name in (
+        "MAX_TEXT_CHARS", "Performance", "RuleBook", "Settings", "animate", "default_rules", "perform",
+        "reperform", "speak")},
+    # errors
+    **{name: (".errors", name) for name in (
+        "AudioError", "BackendError", "Cancelled", "RuleError", "SpeechError", "TagError")},
+    "SettingsError": (".animation", "SettingsError"),
+    # stage types and their builders
+    **{name: (".animation", name) for name in ("AnimationSettings", "ShapeTracks", "build_tracks")},
+    **{name: (".coarticulation", name) for name in ("RuleSet", "coarticulate", "load_rules")},
+    **{name: (".expressions", name) for name in ("EXPRESSIONS", "ExpressionRules", "load_expressions")},
+    **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
+    **{name: (".script", name) for name in ("EMOTIONS", "Script", "parse")},
+    **{name: (".visemes", name) for name in ("MouthTrack", "VisemeMap", "load_visemes", "mouth_track")},
+    **{name: (".speech", name) for name in ("BACKENDS", "Phone", "Utterance", "WordTiming", "synthesize")},
+    # rigs
+    **{name: (".rig", name) for name in (
+        "ABSTRACT_CHANNELS", "BLINK_SIDES", "DEFAULT_RIG", "RIGS_DIR", "RigMatch", "RigPreset", "available_rigs",
+        "detect_rig", "load_rig", "normalise_name", "rank_rigs", "rig_from_data")},
+    "PRESETS_DIR": (".rulefile", "PRESETS_DIR"),
+    # voices, recordings and timing files
+    "list_espeak_voices": (".speech.espeak", "list_voices"),
+    "SYSTEM_VOICE_PREFIX": (".speech.system", "PREFIX"),
+    "list_system_voices": (".speech.system", "list_voices"),
+    "CONFIDENCE_THRESHOLD": (".align", "CONFIDENCE_THRESHOLD"),
+    **{name: (".timings_io", name) for name in ("read_timings", "script_for")},
+    # a cached utterance as text (live re-animation keeps it in the .blend)
+    "dump_utterance": (".utterance_io", "dumps"),
+    "load_utterance": (".utterance_io", "loads"),
+    # the chat agent
+    **{name: (".agent", name) for name in ("Agent", "AgentRules", "AgentState", "Turn", "load_agent")},
+    # namespaces: the editable rule tables, half-shapes and OBJ morph import
+    "rulesets": (".rulesets", None),
+    "half_shapes": (".half_shapes", None),
+    "obj_morphs": (".obj_morphs", None),
+}
 
-__all__ = [
-    "AnimationSettings", "AudioError", "BackendError", "Cancelled", "EMOTIONS", "Performance", "Phone", "RigMatch",
-    "RigPreset", "RuleBook", "RuleError", "RuleSet", "Script", "Settings", "SettingsError", "ShapeTracks",
-    "SpeechError", "TagError", "Utterance", "WordTiming", "available_rigs", "detect_rig", "load_rig",
-    "normalise_name", "rank_rigs", "parse", "perform", "reperform", "speak", "animate",
-]
-
-MAX_TEXT_CHARS = 2_000_000
-
-
-@dataclass(frozen=True)
-class RuleBook:
-    """Every rule table the pipeline reads, validated."""
-
-    phoneset: PhoneSet
-    visemes: VisemeMap
-    coarticulation: RuleSet
-    expressions: ExpressionRules
-
-    @classmethod
-    def load(cls, folder: str | Path | None = None) -> "RuleBook":
-        """The rule files of ``folder`` (phonemes/visemes/coarticulation/expressions.toml); default: shipped."""
-        def path(name: str) -> Path | None:
-            if folder is None:
-                return None
-            candidate = Path(folder) / name
-            return candidate if candidate.exists() else None
-
-        phoneset = load_phoneset(path("phonemes.toml"))
-        return cls(phoneset, load_visemes(phoneset, path("visemes.toml")), load_rules(phoneset, path("coarticulation.toml")),
-                   load_expressions(phoneset, path("expressions.toml")))
-
-
-_default_rules: RuleBook | None = None
+__all__ = sorted(_EXPORTS)
 
 
-def default_rules() -> RuleBook:
-    global _default_rules
-    if _default_rules is None:
-        _default_rules = RuleBook.load()
-    return _default_rules
+def __getattr__(name: str) -> Any:
+    try:
+        module_name, attr = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    module = importlib.import_module(module_name, __name__)
+    value = module if attr is None else getattr(module, attr)
+    globals()[name] = value
+    return value
 
 
-@dataclass(frozen=True)
-class Settings:
-    """Voice and animation settings; every field has a sensible default."""
-
-    backend: str = "espeak"
-    voice: str = "en-us"
-    rate: int = 175          # words per minute
-    pitch: int = 50          # 0–100, 50 = the voice's own
-    rig: str = "facegen"
-    coarticulation: bool = True
-    disabled_rules: tuple[str, ...] = ()
-    animation: AnimationSettings = field(default_factory=AnimationSettings)
-    audio: str | None = None     # a recording to align the text to (backend "recording")
-    timings: str | None = None   # a TextGrid / Rhubarb / Moho file (backend "timings")
-    timings_fps: float = 24.0    # frame rate of a Moho .dat file
-
-    @property
-    def source(self) -> str:
-        """The backend that will run: a recording or timing file given with the default backend selects it."""
-        if self.backend == "espeak":
-            if self.timings:
-                return "timings"
-            if self.audio:
-                return "recording"
-            if self.voice.startswith("system:"):
-                return "system"
-        return self.backend
-
-    def with_animation(self, **changes) -> "Settings":
-        return replace(self, animation=replace(self.animation, **changes))
-
-    @classmethod
-    def make(cls, **values) -> "Settings":
-        """Flat keyword settings (``fps=30, rate=150 …``) split into voice and animation fields."""
-        own = {f.name for f in fields(cls)}
-        anim = {f.name for f in fields(AnimationSettings)}
-        unknown = set(values) - own - anim
-        if unknown:
-            raise SettingsError(f"unknown setting {sorted(unknown)[0]!r}")
-        return cls(**{k: v for k, v in values.items() if k in own},
-                   animation=AnimationSettings(**{k: v for k, v in values.items() if k in anim}))
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 
-@dataclass(frozen=True)
-class Performance:
-    """One spoken line, every stage's result."""
-
-    script: Script
-    utterance: Utterance
-    mouth: MouthTrack            # visemes before coarticulation
-    coarticulated: MouthTrack
-    tracks: ShapeTracks
-    settings: Settings
-    rig: RigPreset
-    warnings: tuple[str, ...] = ()
-
-    def word_emotions(self) -> list[tuple[str, str, float]]:
-        return [(w.text, w.emotion, w.weight) for w in self.script.words]
-
-
-def speak(text: str, settings: Settings | None = None, rules: RuleBook | None = None,
-          progress=None) -> tuple[Script, Utterance]:
-    """Stages 1–2: parse the tags and run the speech backend (``progress(fraction) -> False`` cancels)."""
-    settings = settings or Settings()
-    rules = rules or default_rules()
-    if isinstance(text, str) and len(text) > MAX_TEXT_CHARS:
-        raise TagError(f"text of {len(text)} characters is longer than the limit of {MAX_TEXT_CHARS}; "
-                       "split the script into lines", MAX_TEXT_CHARS, "")
-    script = parse(text)
-    if settings.backend not in BACKENDS:
-        raise BackendError(f"unknown speech backend {settings.backend!r}; expected one of {', '.join(BACKENDS)}")
-    utterance = synthesize(script, rules.phoneset, backend=settings.source, voice=settings.voice,
-                           rate=settings.rate, pitch=settings.pitch, progress=progress, audio=settings.audio,
-                           timings=settings.timings, timings_fps=settings.timings_fps)
-    return script, utterance
-
-
-def animate(script: Script, utterance: Utterance, settings: Settings | None = None,
-            rules: RuleBook | None = None, rig: RigPreset | None = None) -> Performance:
-    """Stages 3–8 on an existing utterance (no new TTS): what a live rule edit re-runs."""
-    settings = settings or Settings()
-    rules = rules or default_rules()
-    rig = rig or load_rig(settings.rig)
-    table = rules.coarticulation.without(settings.disabled_rules) if settings.disabled_rules else rules.coarticulation
-    mouth = mouth_track(utterance.phones, rules.visemes)
-    shaped = coarticulate(mouth, table) if settings.coarticulation else mouth
-    onsets = [w.start for w in utterance.words]
-    tracks = build_tracks(script, shaped, onsets, utterance.duration, rules.expressions, rig, settings.animation)
-    warnings = list(utterance.warnings)
-    if tracks.missing:
-        warnings.append(f"rig preset {rig.name!r} maps no shape key for: {', '.join(tracks.missing)}")
-    return Performance(script, utterance, mouth, shaped, tracks, settings, rig, tuple(warnings))
-
-
-def perform(text: str, settings: Settings | None = None, rules: RuleBook | None = None,
-            progress=None) -> Performance:
-    """The whole pipeline: tagged text → Performance; ``progress(fraction) -> False`` cancels."""
-    settings = settings or Settings()
-    settings.animation.validate()
-    script, utterance = speak(text, settings, rules, progress)
-    return animate(script, utterance, settings, rules)
-
-
-def reperform(performance: Performance, settings: Settings | None = None, rules: RuleBook | None = None,
-              rig: RigPreset | None = None) -> Performance:
-    """Re-run stages 3–8 of a performance with new settings or rules, from its cached utterance."""
-    settings = settings or performance.settings
-    if (settings.backend, settings.voice, settings.rate, settings.pitch, settings.audio, settings.timings) != (
-            performance.settings.backend, performance.settings.voice, performance.settings.rate,
-            performance.settings.pitch, performance.settings.audio, performance.settings.timings):
-        raise SettingsError("voice settings changed: speak the line again (reperform only re-animates)")
-    if rig is None and settings.rig == performance.settings.rig:
-        rig = performance.rig
-    return animate(performance.script, performance.utterance, settings, rules, rig)
+if TYPE_CHECKING:  # static tools see the same names
+    from . import half_shapes, obj_morphs, rulesets
+    from .agent import Agent, AgentRules, AgentState, Turn, load_agent
+    from .align import CONFIDENCE_THRESHOLD
+    from .animation import AnimationSettings, SettingsError, ShapeTracks, build_tracks
+    from .coarticulation import RuleSet, coarticulate, load_rules
+    from .errors import AudioError, BackendError, Cancelled, RuleError, SpeechError, TagError
+    from .expressions import EXPRESSIONS, ExpressionRules, load_expressions
+    from .phonemes import PhoneSet, load_phoneset
+    from .pipeline import (MAX_TEXT_CHARS, Performance, RuleBook, Settings, animate, default_rules, perform,
+                           reperform, speak)
+    from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,
+                      detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
+    from .rulefile import PRESETS_DIR
+    from .script import EMOTIONS, Script, parse
+    from .speech import BACKENDS, Phone, Utterance, WordTiming, synthesize
+    from .speech.espeak import list_voices as list_espeak_voices
+    from .speech.system import PREFIX as SYSTEM_VOICE_PREFIX
+    from .speech.system import list_voices as list_system_voices
+    from .timings_io import read_timings, script_for
+    from .utterance_io import dumps as dump_utterance
+    from .utterance_io import loads as load_utterance
+    from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track

@@ -6,7 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import RuleBook, Settings, SpeechError, available_rigs, perform
+from .pipeline import RuleBook, Settings, perform
+from .errors import SpeechError
+from .rig import available_rigs
 from .animation import AnimationSettings
 
 DEFAULT_LINE = "<surprised>Hi <happy*0.8>Susie"
