@@ -7,7 +7,8 @@ Pure Python (numpy, soundfile, the bundled eSpeak NG); never imports bpy. Names 
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
+
+TYPE_CHECKING = False  # typing itself costs 7 ms to import; static tools read the block at the end
 
 # public name -> (module relative to this package, name in it; None = the module itself)
 _EXPORTS: dict[str, tuple[str, str | None]] = {
@@ -52,7 +53,7 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     try:
         module_name, attr = _EXPORTS[name]
     except KeyError:
