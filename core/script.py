@@ -88,11 +88,16 @@ def parse(source: str) -> Script:
     i = 0
     while i < len(source):
         ch = source[i]
+        if ch in "<>" and source.startswith(ch * 2, i):  # `<<` and `>>` are a literal `<` and `>`
+            plain.append(ch)
+            offsets.append(i)
+            i += 2
+            continue
         if ch == "<":
             close = source.find(">", i + 1)
             nxt = source.find("<", i + 1)
             if close < 0 or (0 <= nxt < close):
-                raise TagError("unclosed '<': expected '>' to end the tag", i, source)
+                raise TagError("unclosed '<': expected '>' to end the tag (write '<<' for a literal '<')", i, source)
             emotion, weight = _parse_tag(source[i + 1:close], i, source)
             tags.append((len(plain), emotion, weight))
             # a tag separates words like a space does
@@ -102,7 +107,7 @@ def parse(source: str) -> Script:
             i = close + 1
             continue
         if ch == ">":
-            raise TagError("'>' without an opening '<'", i, source)
+            raise TagError("'>' without an opening '<' (write '>>' for a literal '>')", i, source)
         plain.append(ch)
         offsets.append(i)
         i += 1

@@ -71,3 +71,19 @@ def test_tag_errors_name_the_position_and_what_was_expected(text, position, need
     assert info.value.position == position
     assert needle in str(info.value)
     assert f"at character {position + 1}" in str(info.value)
+
+
+def test_doubled_angle_brackets_are_literal_characters():
+    script = parse("<happy>I <<3 you >> them")
+    assert script.text == "I <3 you > them"
+    assert [w.text for w in script.words] == ["I", "<3", "you", ">", "them"]
+    assert all(w.emotion == "happy" for w in script.words)
+    # each literal maps back to the first of its two source characters
+    assert script.source[script.source_offsets[script.text.index("<")]] == "<"
+
+
+def test_a_single_bracket_error_names_the_escape():
+    with pytest.raises(TagError, match="'<<' for a literal '<'"):
+        parse("I <3 you")
+    with pytest.raises(TagError, match="'>>' for a literal '>'"):
+        parse("3 > 2")
