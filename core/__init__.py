@@ -27,7 +27,8 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
     **{name: (".script", name) for name in ("EMOTIONS", "Script", "parse")},
     **{name: (".visemes", name) for name in ("MouthTrack", "VisemeMap", "load_visemes", "mouth_track")},
-    **{name: (".speech", name) for name in ("BACKENDS", "Phone", "Utterance", "WordTiming", "synthesize")},
+    **{name: (".speech", name) for name in ("BACKENDS", "synthesize")},
+    **{name: (".utterance", name) for name in ("Phone", "Utterance", "WordTiming")},
     # rigs
     **{name: (".rig", name) for name in (
         "ABSTRACT_CHANNELS", "BLINK_SIDES", "DEFAULT_RIG", "RIGS_DIR", "RigMatch", "RigPreset", "available_rigs",
@@ -83,11 +84,12 @@ if TYPE_CHECKING:  # static tools see the same names
                       detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
     from .rulefile import PRESETS_DIR
     from .script import EMOTIONS, Script, parse
-    from .speech import BACKENDS, Phone, Utterance, WordTiming, synthesize
+    from .speech import BACKENDS, synthesize
     from .speech.espeak import list_voices as list_espeak_voices
     from .speech.system import PREFIX as SYSTEM_VOICE_PREFIX
     from .speech.system import list_voices as list_system_voices
     from .timings_io import read_timings, script_for
+    from .utterance import Phone, Utterance, WordTiming
     from .utterance_io import dumps as dump_utterance
     from .utterance_io import loads as load_utterance
     from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track

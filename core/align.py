@@ -656,8 +656,8 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
 
     With several frequency ``warps`` the first item is a list: the Features of the first warp, then a
     Rendition of each other."""
-    from .speech import TimedSymbol, build_utterance
     from .speech import espeak
+    from .utterance import TimedSymbol, build_utterance
 
     symbols: list[TimedSymbol] = []
     ceps: list[list[np.ndarray]] = [[] for _ in warps]
@@ -809,7 +809,7 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
                      threshold: float = CONFIDENCE_THRESHOLD, reference_voice: str = REFERENCE_VOICE,
                      keep_samples: bool = True):
     """Mono audio + parsed transcript → Utterance with aligned phones and words (``WordTiming.confidence``)."""
-    from .speech import Phone, Utterance, word_timings
+    from .utterance import Phone, Utterance, word_timings
 
     samples = np.asarray(samples, dtype=np.float32)
     duration = samples.size / sample_rate

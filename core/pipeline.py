@@ -12,7 +12,8 @@ from .expressions import ExpressionRules, load_expressions
 from .phonemes import PhoneSet, load_phoneset
 from .rig import RigPreset, load_rig
 from .script import Script, parse
-from .speech import BACKENDS, Utterance, synthesize
+from .speech import BACKENDS, synthesize
+from .utterance import Utterance
 from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track
 
 MAX_TEXT_CHARS = 2_000_000

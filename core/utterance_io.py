@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from .errors import SpeechError
-from .speech import Phone, Utterance, WordTiming
+from .utterance import Phone, Utterance, WordTiming
 
 FORMAT = 1
 

@@ -16,6 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import BackendError, Cancelled
+from ..phonemes import PhoneSet
+from ..script import Script
+from ..utterance import TimedSymbol, Utterance, build_utterance
 
 AUDIO_OUTPUT_SYNCHRONOUS = 0x02
 INITIALIZE_PHONEME_EVENTS = 0x0001
@@ -258,6 +261,24 @@ def synthesize(text: str, voice: str = "en-us", rate: int = DEFAULT_RATE, pitch:
     """
     with _lock, _Engine() as engine:
         return engine.synthesize(text, voice, int(rate), int(pitch), progress)
+
+
+def timed_symbols(raw: RawSpeech, *, offset: int = 0, char_offset: int = 0) -> list[TimedSymbol]:
+    """The engine's phoneme events as timed symbols: each lasts until the next (the last to the end of the audio);
+    ``offset`` (samples) and ``char_offset`` place a piece of a longer text."""
+    sr, n, events = raw.sample_rate, raw.samples.size, raw.events
+    return [TimedSymbol(ev.ipa, (offset + ev.sample) / sr, (offset + (events[i + 1].sample if i + 1 < len(events)
+                                                                        else n)) / sr, ev.char + char_offset)
+            for i, ev in enumerate(events)]
+
+
+def speak(script: Script, phoneset: PhoneSet, *, voice: str = "en-us", rate: int = DEFAULT_RATE,
+          pitch: int = DEFAULT_PITCH, progress=None) -> Utterance:
+    """The espeak backend: the script's plain text spoken by the bundled engine, timed by its own events."""
+    raw = synthesize(script.text, voice, rate, pitch, progress)
+    sr, n = raw.sample_rate, raw.samples.size
+    return build_utterance(script, timed_symbols(raw), phoneset, samples=raw.samples, sample_rate=sr,
+                           duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak")
 
 
 def list_voices() -> list[tuple[str, str, str]]:

@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import threading
 
+import numpy as np
+
 from ..errors import BackendError
 from ..phonemes import PhoneSet
 from ..script import Script
-from . import TimedSymbol
+from ..utterance import TimedSymbol, Utterance, build_utterance
 
 PAD = 0.05
 CLAUSE_PAUSE, SENTENCE_PAUSE = 0.2, 0.4
@@ -85,3 +87,10 @@ def timed_symbols(script: Script, phoneset: PhoneSet, *, voice: str, rate: int) 
     if symbols and not symbols[-1].ipa:
         t = symbols.pop().start
     return symbols, t + PAD
+
+
+def synthesize(script: Script, phoneset: PhoneSet, *, voice: str, rate: int, pitch: int) -> Utterance:
+    """The silent backend: timed phones, no audio."""
+    symbols, duration = timed_symbols(script, phoneset, voice=voice, rate=rate)
+    return build_utterance(script, symbols, phoneset, samples=np.zeros(0, np.float32), sample_rate=0,
+                           duration=duration, voice=voice, rate=rate, pitch=pitch, backend="silent")

@@ -167,7 +167,8 @@ def _wait_for_file(folder: Path, timeout: float) -> Path | None:
 
 def synthesize(script: Script, phoneset: PhoneSet, *, voice: str = PREFIX, rate: int = 175, pitch: int = 50):
     """The system backend: the OS voice speaks the script's text, the result is aligned like a recording."""
-    from .recording import align_recording, read_audio
+    from ..audio import read_audio
+    from .recording import align_recording
 
     if not 80 <= int(rate) <= 450:
         raise BackendError(f"rate {rate} words per minute is outside 80–450")

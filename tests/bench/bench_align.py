@@ -40,7 +40,7 @@ def hwm():
 sys.path.insert(0, sys.argv[1])
 from expressive_speech.core import RuleBook, parse
 from expressive_speech.core.align import align_transcript
-from expressive_speech.core.speech.recording import read_audio
+from expressive_speech.core.audio import read_audio
 rules = RuleBook.load()
 text = open(sys.argv[3], encoding="utf-8").read()
 before = hwm()
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     folder = Path(tempfile.mkdtemp(prefix="es-bench-audio-"))
     try:
         from expressive_speech.core.align import align_transcript, features, reference
-        from expressive_speech.core.speech.recording import read_audio
+        from expressive_speech.core.audio import read_audio
 
         rules = RuleBook.load()
         wav, txt = make_recording(folder, args.minutes)

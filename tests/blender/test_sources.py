@@ -23,7 +23,7 @@ import soundfile  # noqa: E402
 import expressive_speech  # noqa: E402
 from expressive_speech import core  # noqa: E402
 from expressive_speech.core.align import CONFIDENCE_THRESHOLD, resample  # noqa: E402
-from expressive_speech.core.speech import WordTiming  # noqa: E402
+from expressive_speech.core.utterance import WordTiming  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import cli, sources, speaking  # noqa: E402
 from expressive_speech.panels import speak as speak_panels  # noqa: E402

@@ -5,7 +5,7 @@ import pytest
 
 from expressive_speech.core import RuleBook, RuleError, Settings, animate, perform, speak
 from expressive_speech.core.coarticulation import apply_rule, coarticulate, parse_rule, rules_from_data
-from expressive_speech.core.speech import Phone
+from expressive_speech.core.utterance import Phone
 from expressive_speech.core.visemes import MOUTH_SHAPES, mouth_track
 
 I = {name: i for i, name in enumerate(MOUTH_SHAPES)}
