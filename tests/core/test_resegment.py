@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from expressive_speech.core import resegment as rs
+from expressive_speech.core.align import resegment as rs
 
 
 def _segments(rng, lengths, dims=6):

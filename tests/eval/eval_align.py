@@ -34,8 +34,9 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(link))
 
 from expressive_speech.core import RuleBook, Settings, parse, speak  # noqa: E402
-from expressive_speech.core import align as _align  # noqa: E402
-from expressive_speech.core.align import align_transcript, closure_onsets, resample  # noqa: E402
+from expressive_speech.core.align import align_transcript, resample  # noqa: E402
+from expressive_speech.core.align.boundaries import closure_onsets  # noqa: E402
+from expressive_speech.core.align.features import RATE, raw_frames, resample_blocks  # noqa: E402
 from expressive_speech.core.visemes import MOUTH_SHAPES  # noqa: E402
 
 TEXTS = [
@@ -240,8 +241,8 @@ _FESTIVAL_CACHE: dict = {}
 
 def clean_energy(x: np.ndarray, sr: int) -> np.ndarray:
     """5 ms frame energies (dB) of the undegraded rendition, as the aligner computes them."""
-    n16 = int(round(x.size * _align.RATE / sr))
-    return _align._raw_frames(_align._resample_blocks(x.astype(np.float32), sr, _align.RATE), n16)[1]
+    n16 = int(round(x.size * RATE / sr))
+    return raw_frames(resample_blocks(x.astype(np.float32), sr, RATE), n16)[1]
 
 
 def render(text: str, case: Case, rules, seed: int):

@@ -1,0 +1,12 @@
+"""Forced alignment of audio to its transcript, for every language eSpeak speaks: ``align_transcript``
+(transcript.py) is the entry point; features, DTW, the eSpeak reference and its warps, boundary rules and the
+re-segmentation pass each have a module."""
+
+from __future__ import annotations
+
+from .features import FRAME, RATE, Features, features, resample
+from .reference import REFERENCE_VOICE, reference
+from .transcript import CONFIDENCE_THRESHOLD, MISMATCH_MEDIAN, align_transcript
+
+__all__ = ["CONFIDENCE_THRESHOLD", "FRAME", "Features", "MISMATCH_MEDIAN", "RATE", "REFERENCE_VOICE",
+           "align_transcript", "features", "reference", "resample"]
