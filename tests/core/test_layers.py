@@ -1,4 +1,4 @@
-"""The core is pure Python: importing it (and the package root) pulls in neither bpy nor the speech engines."""
+"""The core is pure Python: importing it (and the package root) pulls in neither bpy, numpy nor the speech engines."""
 
 import os
 import subprocess
@@ -8,7 +8,7 @@ from pathlib import Path
 import expressive_speech
 
 PARENT = os.environ["EXPRESSIVE_SPEECH_TEST_PARENT"]  # tests/conftest.py: a folder holding only the package
-HEAVY = ("bpy", "phonemizer", "expressive_speech.core.speech.espeak", "expressive_speech.core.speech.silent")
+HEAVY = ("bpy", "numpy", "phonemizer", "expressive_speech.core.speech.espeak", "expressive_speech.core.speech.silent")
 
 
 def test_core_import_is_light_and_never_imports_bpy():
