@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import AudioError
 
 SCHEMA_VERSION = 1
@@ -16,17 +18,40 @@ def _num(x: float, digits: int = 4) -> float | int:
     return int(r) if r == int(r) else r
 
 
+def _nums(x, digits: int = 4) -> list[float | int]:
+    """``[_num(v, digits) for v in x]``, the same numbers, rounded in one go.
+
+    Python's round() is correctly rounded; rint of the scaled float gives the same integer except next to a
+    half, where the product's own rounding may tip it: those few numbers go through round() itself."""
+    x = np.asarray(x, dtype=np.float64)
+    scale = 10.0 ** digits
+    p = x * scale
+    k = np.rint(p)
+    frac = p - np.floor(p)
+    unsure = ~np.isfinite(p) | (np.abs(frac - 0.5) <= 1e-6 + 8 * np.spacing(np.abs(p)))
+    r = k / scale   # an exact integer over an exact power of ten: the double nearest the decimal, as round() gives
+    out = r.astype(object)
+    whole = r == np.floor(r)
+    out[whole] = r[whole].astype(np.int64)
+    for i in np.flatnonzero(unsure):
+        out[i] = _num(x[i], digits)
+    return out.tolist()
+
+
 def performance_json(performance, audio: str | None = None) -> dict[str, Any]:
     """Performance → the animation.json document."""
     script, utt, tracks = performance.script, performance.utterance, performance.tracks
-    words = [{"text": w.text, "start": _num(t.start), "end": _num(t.end), "emotion": w.emotion,
-              "weight": _num(w.weight, 3)} for w, t in zip(script.words, utt.words)]
+    starts, ends = _nums([t.start for t in utt.words]), _nums([t.end for t in utt.words])
+    weights = _nums([w.weight for w in script.words], 3)
+    words = [{"text": w.text, "start": s, "end": e, "emotion": w.emotion, "weight": g}
+             for w, s, e, g in zip(script.words, starts, ends, weights)]
     for entry, t in zip(words, utt.words):
         if getattr(t, "confidence", None) is not None:  # aligned sources only (recording, system voice)
             entry["confidence"] = _num(t.confidence, 3)
-    phones = [{"phone": p.phone, "ipa": p.ipa, "start": _num(p.start), "end": _num(p.end), "word": p.word}
-              for p in utt.phones]
-    channels = {name: [[_num(f, 3), _num(v)] for f, v in zip(frames, values)]
+    starts, ends = _nums([p.start for p in utt.phones]), _nums([p.end for p in utt.phones])
+    phones = [{"phone": p.phone, "ipa": p.ipa, "start": s, "end": e, "word": p.word}
+              for p, s, e in zip(utt.phones, starts, ends)]
+    channels = {name: list(map(list, zip(_nums(frames, 3), _nums(values))))
                 for name, (frames, values) in tracks.channels.items()}
     doc = {"version": SCHEMA_VERSION, "fps": _num(tracks.fps, 6), "duration": _num(utt.duration),
            "rig": performance.rig.id or performance.rig.name, "voice": utt.voice, "audio": audio,

@@ -55,6 +55,8 @@ class Utterance:
     pitch: int
     backend: str
     warnings: tuple[str, ...] = ()
+    # the engine's own 16-bit samples (``samples`` × 32768) when the backend has them: written to WAV as they are
+    pcm: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def has_audio(self) -> bool:
@@ -69,7 +71,8 @@ class Utterance:
             raise AudioError(f"no audio to save to {path}: this utterance was made in silent mode")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            soundfile.write(str(path), self.samples, self.sample_rate, subtype="PCM_16")
+            data = self.samples if self.pcm is None else self.pcm
+            soundfile.write(str(path), data, self.sample_rate, subtype="PCM_16")
         except (OSError, RuntimeError) as exc:
             raise AudioError(f"cannot write {path}: {exc}") from None
         return path
@@ -86,7 +89,8 @@ class TimedSymbol:
 
 
 def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: PhoneSet, *, samples: np.ndarray,
-                    sample_rate: int, duration: float, voice: str, rate: int, pitch: int, backend: str) -> Utterance:
+                    sample_rate: int, duration: float, voice: str, rate: int, pitch: int, backend: str,
+                    pcm: np.ndarray | None = None) -> Utterance:
     """Map a backend's timed IPA symbols onto phone ids and the script's words."""
     phones: list[Phone] = []
     warnings: list[str] = []
@@ -146,7 +150,7 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
     words = word_timings(script, phones)
     pauses = tuple((p.start, p.end) for p in phones if p.phone == "sil")
     return Utterance(script.text, samples, sample_rate, duration, tuple(phones), tuple(words), pauses,
-                     voice, rate, pitch, backend, tuple(warnings))
+                     voice, rate, pitch, backend, tuple(warnings), pcm)
 
 
 MERGED_SHARE = 0.4  # of the phoneme before, for one the engine reports with no duration

@@ -66,6 +66,7 @@ class RawSpeech:
     samples: np.ndarray  # float32 mono in [-1, 1]
     sample_rate: int
     events: tuple[PhonemeEvent, ...]
+    pcm: np.ndarray      # the engine's own int16 samples (``samples`` = pcm / 32768): WAV files are written from it
 
 
 class _Engine:
@@ -205,7 +206,7 @@ class _Engine:
         chunks.clear()  # an hour of speech is 160 MB of PCM: don't hold it twice
         samples = pcm.astype(np.float32)
         samples *= 1.0 / 32768.0
-        return RawSpeech(samples, self.sample_rate, tuple(events))
+        return RawSpeech(samples, self.sample_rate, tuple(events), pcm)
 
 
 def match_voice(voices: list[tuple[str, str, str]], voice: str) -> tuple[str, str]:
@@ -278,7 +279,7 @@ def speak(script: Script, phoneset: PhoneSet, *, voice: str = "en-us", rate: int
     raw = synthesize(script.text, voice, rate, pitch, progress)
     sr, n = raw.sample_rate, raw.samples.size
     return build_utterance(script, timed_symbols(raw), phoneset, samples=raw.samples, sample_rate=sr,
-                           duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak")
+                           duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak", pcm=raw.pcm)
 
 
 def list_voices() -> list[tuple[str, str, str]]:
