@@ -173,11 +173,13 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
     mouth_v = np.array([p.weights for p in peaks])
     # constraint activation rides on the mouth keys: 1 while a constrained phone is spoken
     activation = np.zeros((len(peaks), len(expressions.constraints)))
+    constrained: dict[str, list[int]] = {}  # phone → its constraints over the moods, looked up once per phone
     for r, p in enumerate(peaks):
-        for emotion in MOODS:
-            k = expressions.constraint_index(p.phone, emotion)
-            if k is not None:
-                activation[r, k] = 1.0
+        ks = constrained.get(p.phone)
+        if ks is None:
+            ks = constrained[p.phone] = [k for k in (expressions.constraint_index(p.phone, e) for e in MOODS)
+                                         if k is not None]
+        activation[r, ks] = 1.0
     mouth_all = np.hstack([mouth_v, activation])
     emo_t, emo_v = emotion_keys(script, onsets, duration, settings.emotion_ramp)
     emo_t = emo_t * fps

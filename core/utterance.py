@@ -107,6 +107,7 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
     symbols = _unmerge(symbols, sample_rate)
     cursor = 0.0
     engine_char, engine_word, begun = None, 0, set()
+    split: dict[str, tuple] = {}  # an eSpeak phoneme name → its phone ids, worked out once per name
     for sym in symbols:
         if sym.start > cursor:
             add("sil", "", cursor, sym.start, None, None)
@@ -128,7 +129,9 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
                 word += 1
             begun.add(word)
             engine_word = word
-        parts, stress, unknown = phoneset.split_ipa(sym.ipa)
+        if sym.ipa not in split:
+            split[sym.ipa] = phoneset.split_ipa(sym.ipa)
+        parts, stress, unknown = split[sym.ipa]
         for ch in unknown:
             if ch not in reported:
                 reported.add(ch)
