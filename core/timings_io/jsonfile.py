@@ -10,6 +10,7 @@ from ..script import EMOTIONS
 from .rhubarb import rhubarb_timings
 from .timings import RHUBARB_SHAPES, Timings, TimingsError, phone_from_label, read_text
 
+
 def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
     """Rhubarb Lip Sync JSON (``mouthCues``) or the core's own animation.json (``words`` and ``phones``)."""
     path = Path(path)

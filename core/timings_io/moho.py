@@ -7,6 +7,7 @@ from pathlib import Path
 
 from .timings import MOHO_PHONES, Timings, TimingsError, read_text
 
+
 def read_moho(path: str | Path, fps: float = 24.0) -> Timings:
     """Moho / Papagayo switch file: ``MohoSwitch1`` then ``<frame> <Preston Blair phoneme>`` lines (frame 1 = 0 s)."""
     path = Path(path)

@@ -11,6 +11,7 @@ from .rhubarb import read_rhubarb_tsv
 from .textgrid import read_textgrid
 from .timings import Timings, TimingsError
 
+
 def read_timings(path: str | Path, phoneset: PhoneSet, fps: float = 24.0) -> Timings:
     """Any supported timing file, by extension (.TextGrid, .tsv/.txt, .json, .dat)."""
     path = Path(path)

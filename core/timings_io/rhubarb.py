@@ -6,6 +6,7 @@ from pathlib import Path
 
 from .timings import RHUBARB_SHAPES, Timings, TimingsError, read_text
 
+
 def read_rhubarb_tsv(path: str | Path) -> Timings:
     """Rhubarb Lip Sync TSV: ``<seconds>\\t<shape A–H or X>`` per line; each cue lasts until the next."""
     path = Path(path)

@@ -16,6 +16,7 @@ from ..utterance import Phone, Utterance, WordTiming
 from .readers import read_timings
 from .timings import PLACEHOLDER_WORD, Timings
 
+
 def _norm(word: str) -> str:
     return re.sub(r"[^\w']", "", word.lower())
 

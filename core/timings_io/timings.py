@@ -30,9 +30,9 @@ RHUBARB_SHAPES = {
 MOHO_PHONES = {"AI": "aa", "E": "eh", "O": "ow", "U": "uw", "etc": "t", "L": "l", "WQ": "w", "MBP": "m",
                "FV": "f", "rest": "sil"}
 TO_MOHO = {**{p: "AI" for p in ("aa", "ae", "ah", "ax", "ay", "aw")},
-            **{p: "E" for p in ("eh", "ey", "ih", "iy", "y", "er")},
-            **{p: "O" for p in ("ao", "ow", "oy")}, **{p: "U" for p in ("uw", "uh")},
-            "w": "WQ", "m": "MBP", "b": "MBP", "p": "MBP", "f": "FV", "v": "FV", "l": "L", "sil": "rest"}
+           **{p: "E" for p in ("eh", "ey", "ih", "iy", "y", "er")},
+           **{p: "O" for p in ("ao", "ow", "oy")}, **{p: "U" for p in ("uw", "uh")},
+           "w": "WQ", "m": "MBP", "b": "MBP", "p": "MBP", "f": "FV", "v": "FV", "l": "L", "sil": "rest"}
 PLACEHOLDER_WORD = "(speech)"
 
 

@@ -98,7 +98,7 @@ def main() -> None:
     cli_in_process(start_argv)  # the CLI's modules loaded: what follows times its work, not its imports
     t = best_of({"espeak": lambda: espeak.synthesize(plain), "pipeline": lambda: perform(text, Settings(), rules),
                  "cli": lambda: cli_in_process(argv), "process": lambda: cli_subprocess(argv, env),
-                 "start-up": lambda: cli_subprocess(start_argv, env)}, 3)
+                 "start-up": lambda: cli_subprocess(start_argv, env)}, 5)
     dur = perform(text, Settings(), rules).utterance.duration
     thirty = script(85)
     cached = speak(thirty, Settings(), rules)
