@@ -3,7 +3,7 @@
 bpy is imported only in register(), so `import expressive_speech.core` works in plain Python.
 """
 
-_packages = ("properties", "chat_properties", "rule_tables", "rig_table", "preferences", "operators", "panels")
+_packages = ("props", "operators", "panels")
 
 
 def register() -> None:

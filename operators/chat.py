@@ -96,7 +96,7 @@ def say(scene: bpy.types.Scene, obj: bpy.types.Object | None, phrase: str, setti
     """Get the agent's reply to ``phrase`` and speak it on ``obj`` after its last line; store the exchange.
 
     Raises SpeechError (TargetError when there is no face) and changes nothing then."""
-    from .. import rule_tables
+    from ..props import rule_tables
 
     speaking.check_target(obj)
     chat = chat_props(scene)
@@ -139,7 +139,7 @@ def reset(scene: bpy.types.Scene) -> int:
 
 def _options(context, props) -> speaking.SpeakOptions:
     """As for Speak (markers, audio folder and sync from the preferences); the start frame is the chat's."""
-    from .. import preferences
+    from ..props import preferences
 
     prefs = preferences.get(context)
     return speaking.SpeakOptions(

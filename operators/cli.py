@@ -137,7 +137,7 @@ def _run(args, context) -> int:
     settings = speaking.core_settings(props, overrides, obj)  # rig Auto: the preset of this face
     text = sources.cli_transcript(args, props, text, settings)
     # the whole pipeline runs before the scene is touched (even before the demo head is added)
-    from .. import rig_table
+    from ..props import rig_table
 
     performance = speaking.perform_with(text, speaking.settings_for(scene, settings), None, None,
                                         rig_table.rig_for(obj))  # the face's mapping table, when it is on

@@ -45,7 +45,7 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
     script = parse(action[PROP_SOURCE])
     utterance = loads(action[PROP_UTTERANCE])
-    from .. import rig_table
+    from ..props import rig_table
     from . import character
 
     performance = animate(script, utterance, settings, rules, rig_table.rig_for(obj))
@@ -89,7 +89,7 @@ def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Ob
 
 def reapply(context, source: str = "") -> int:
     """Re-animate every line in the scene with its tables and controls; returns lines redone."""
-    from .. import rule_tables
+    from ..props import rule_tables
 
     scene = context.scene
     started = time.perf_counter()

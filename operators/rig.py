@@ -7,7 +7,7 @@ import os
 
 import bpy
 
-from .. import rig_table
+from ..props import rig_table
 from ..core import SpeechError
 from ..core.rig import ABSTRACT_CHANNELS, available_rigs
 from . import live

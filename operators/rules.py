@@ -8,7 +8,7 @@ import os
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from .. import rule_tables
+from ..props import rule_tables
 from ..core import RuleError, SpeechError, default_rules
 from ..core import rulesets as rs
 from ..core.rulefile import PRESETS_DIR

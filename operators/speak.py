@@ -6,7 +6,7 @@ import threading
 
 import bpy
 
-from .. import preferences
+from ..props import preferences
 from ..core import Cancelled, SpeechError
 from . import sources, speaking
 
@@ -34,7 +34,7 @@ def _overrides(op) -> dict:
 
 def _character(context):
     """The face's mapping table as a RigPreset (None: the rig preset) and the character's other meshes."""
-    from .. import rig_table
+    from ..props import rig_table
     from . import character
 
     obj = context.active_object
@@ -123,7 +123,7 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
             state["fraction"] = fraction
             return not state["cancel"]
 
-        from .. import rule_tables
+        from ..props import rule_tables
 
         rules = rule_tables.rulebook(context.scene)
 

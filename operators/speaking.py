@@ -209,7 +209,7 @@ def speak_on(scene: bpy.types.Scene, obj: bpy.types.Object, text: str, settings:
 
     ``rig``: a RigPreset (the face's mapping table) instead of ``settings.rig``; ``meshes``: the other meshes
     of the character (default: those under the same armature, see operators/character.py)."""
-    from .. import rule_tables
+    from ..props import rule_tables
 
     check_target(obj)
     performance = perform_with(text, settings_for(scene, settings), rule_tables.rulebook(scene), progress, rig)

@@ -2,7 +2,7 @@
 
 import bpy
 
-from .. import rig_table
+from ..props import rig_table
 
 MOUTH = ("aah", "bmp", "bigaah", "chjsh", "dst", "ee", "eh", "fv", "i", "k", "n", "oh", "oohq", "r", "th", "w")
 EXPRESSIONS = ("Anger", "Disgust", "Fear", "Sad", "SmileClosed", "SmileOpen", "Surprise")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .. import properties
+from ..props import scene_settings
 
 
 def draw_source(layout, props) -> None:
@@ -10,7 +10,7 @@ def draw_source(layout, props) -> None:
     layout.prop(props, "source")
     kind = props.source
     if kind == "SYSTEM":
-        ok, message = properties.system_voice_status()
+        ok, message = scene_settings.system_voice_status()
         if ok:
             layout.prop(props, "system_voice", text="Voice", icon="SPEAKER")
         else:

@@ -2,7 +2,7 @@
 
 import bpy
 
-from .. import properties
+from ..props import scene_settings
 from .sources import draw_confidence_header, draw_source
 
 
@@ -34,17 +34,17 @@ class SPEECH_PT_speak(_SpeechPanel, bpy.types.Panel):
         layout.prop(props, "rig")
         table = getattr(obj, "expressive_speech_rig", None)
         if table is not None and table.enabled and obj.type == "MESH":  # Speech ▸ Rig: the face's own table
-            from .. import rig_table
+            from ..props import rig_table
 
             st = rig_table.status(obj)
             layout.label(text=f"Mapping table: {st['found']} of {st['total']} weights on shape keys",
                          icon="ERROR" if st["missing_keys"] else "CHECKMARK")
         elif obj is not None and obj.type == "MESH":
-            mapped, wanted, missing = properties.rig_match(obj, props.rig)
+            mapped, wanted, missing = scene_settings.rig_match(obj, props.rig)
             icon = "CHECKMARK" if not missing else ("ERROR" if mapped else "CANCEL")
             layout.label(text=f"{mapped} of {wanted} shape keys mapped", icon=icon)
             if missing and getattr(obj.data, "shape_keys", None):
-                from .. import rig_table
+                from ..props import rig_table
 
                 preset, loose = rig_table.loose_match(obj)
                 if loose > mapped:  # tolerant names (Phoneme_aah …) would map more: offer the table

@@ -322,11 +322,11 @@ def test_some_shapes_missing_speaks_the_rest(head, capfd):
 
 
 def test_auto_rig_detects_the_preset(head):
-    from expressive_speech import properties
+    from expressive_speech.props import scene_settings
 
     props = bpy.context.scene.expressive_speech
     assert props.rig == "AUTO"
-    assert properties.rig_match(head, props.rig)[2] == []  # the demo head has every FaceGen key
+    assert scene_settings.rig_match(head, props.rig)[2] == []  # the demo head has every FaceGen key
     arkit = _plain_mesh("Avatar", ["Basis", "jawOpen", "mouthFunnel", "mouthPucker", "mouthClose"])
     assert speaking.resolve_rig(arkit) == "arkit"
     assert bpy.ops.speech.speak(text="Hello there, how are you?") == {"FINISHED"}

@@ -10,12 +10,13 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 import expressive_speech  # noqa: E402
-from expressive_speech import operators, panels, preferences, properties  # noqa: E402
+from expressive_speech import operators, panels  # noqa: E402
+from expressive_speech.props import preferences, scene_settings  # noqa: E402
 from expressive_speech.operators import demo_head  # noqa: E402
 
 OPERATORS = ("speak", "clear", "bake", "add_demo_head")
 PANELS = ("SPEECH_PT_speak", "SPEECH_PT_voice", "SPEECH_PT_animation", "SPEECH_PT_last_line")
-CLASSES = (*properties.classes, *preferences.classes, *operators.classes, *panels.classes)
+CLASSES = (*scene_settings.classes, *preferences.classes, *operators.classes, *panels.classes)
 
 
 def _menu_has_demo_head() -> bool:

@@ -9,7 +9,7 @@ bpy = pytest.importorskip("bpy")
 
 import numpy as np  # noqa: E402
 
-from expressive_speech import rig_table  # noqa: E402
+from expressive_speech.props import rig_table  # noqa: E402
 from expressive_speech.core import available_rigs, detect_rig, load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import character, manage, speaking  # noqa: E402
@@ -390,9 +390,9 @@ def test_speak_panel_offers_table_for_loose_names(scene):
 
 
 def test_voice_search_lists_languages_and_voice_reaches_the_phones(scene):
-    from expressive_speech import properties
+    from expressive_speech.props import scene_settings
 
-    items = properties._voice_search(None, bpy.context, "fr")
+    items = scene_settings._voice_search(None, bpy.context, "fr")
     assert any(value.startswith("fr") and "French" in label for value, label in items)
     obj = make_mesh("Polyglot", load_rig("facegen").wanted())
     scene.expressive_speech.voice = "fr"

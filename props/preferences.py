@@ -2,9 +2,13 @@
 
 import bpy
 
+# this module lives in <add-on>.props; the add-on is its parent package (bl_ext.<repo>.expressive_speech when
+# installed as an extension)
+ADDON_PACKAGE = __package__.rpartition(".")[0]
+
 
 class SpeechPreferences(bpy.types.AddonPreferences):
-    bl_idname = __package__
+    bl_idname = ADDON_PACKAGE
 
     sync_audio: bpy.props.BoolProperty(
         name="Sync Playback to Audio", default=True,
@@ -28,7 +32,7 @@ classes = (SpeechPreferences,)
 
 def get(context=None) -> "SpeechPreferences | None":
     """This add-on's preferences (None when not registered as an add-on, e.g. in tests)."""
-    addon = (context or bpy.context).preferences.addons.get(__package__)
+    addon = (context or bpy.context).preferences.addons.get(ADDON_PACKAGE)
     return addon.preferences if addon else None
 
 

@@ -6,7 +6,7 @@ skipped) and re-animates the spoken lines from their stored timings — no new T
 
 import bpy
 
-from .core.script import EMOTIONS
+from ..core.script import EMOTIONS
 
 EMOTION_ITEMS = [(e, e.title(), f"the {e} emotion") for e in EMOTIONS]
 
@@ -18,7 +18,7 @@ def _changed(self, context):
     tables = context.scene.expressive_speech_rules
     validate(tables)
     if tables.live and not _applying:
-        from .operators import live
+        from ..operators import live
 
         live.reapply(context, source="rules")
 
@@ -109,8 +109,8 @@ def constraint_rows(tables):
 
 def validate(tables) -> None:
     """Set each row's `error` ('' when fine)."""
-    from .core import default_rules
-    from .core import rulesets as rs
+    from ..core import default_rules
+    from ..core import rulesets as rs
 
     phoneset = default_rules().phoneset
     names = set()
@@ -139,7 +139,7 @@ def validate(tables) -> None:
 def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
     """Replace tables with the given core rule objects (None leaves that table alone)."""
     global _applying
-    from .core import rulesets as rs
+    from ..core import rulesets as rs
 
     _applying = True
     try:
@@ -173,8 +173,8 @@ def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
 
 def reset(tables) -> None:
     """The shipped tables (rules/*.toml)."""
-    from .core import default_rules
-    from .core import rulesets as rs
+    from ..core import default_rules
+    from ..core import rulesets as rs
 
     book = default_rules()
     fill(tables, book.coarticulation, rs.viseme_rows(book.visemes), book.expressions)
@@ -182,8 +182,8 @@ def reset(tables) -> None:
 
 def rulebook(scene):
     """The RuleBook the scene's tables describe (valid rows only), or the shipped one."""
-    from .core import RuleBook, default_rules
-    from .core import rulesets as rs
+    from ..core import RuleBook, default_rules
+    from ..core import rulesets as rs
 
     book = default_rules()
     tables = getattr(scene, "expressive_speech_rules", None)

@@ -2,8 +2,8 @@
 
 import bpy
 
-from .core.animation import AnimationSettings
-from .core.rig import available_rigs
+from ..core.animation import AnimationSettings
+from ..core.rig import available_rigs
 
 _DEFAULTS = AnimationSettings()
 
@@ -12,7 +12,7 @@ def _live(self, context):
     """An animator control changed: re-animate the spoken lines from their stored timings."""
     tables = getattr(context.scene, "expressive_speech_rules", None)
     if tables is not None and tables.live:
-        from .operators import live
+        from ..operators import live
 
         live.reapply(context, source="controls")
 _voice_cache: list[tuple[str, str, str]] = []
@@ -21,7 +21,7 @@ _voice_cache: list[tuple[str, str, str]] = []
 def _voice_search(self, context, edit_text):
     """Search list for the voice field: eSpeak NG's voices, loaded on first use (not at register)."""
     if not _voice_cache:
-        from .core.speech.espeak import list_voices
+        from ..core.speech.espeak import list_voices
 
         _voice_cache.extend(sorted(list_voices(), key=lambda v: v[1]))
     needle = edit_text.lower()
@@ -62,20 +62,20 @@ SOURCE_ITEMS = [
 
 
 def _system_voice_search(self, context, edit_text):
-    from .operators import sources
+    from ..operators import sources
 
     return sources.system_voice_search(edit_text)
 
 
 def _audio_strip_search(self, context, edit_text):
-    from .operators import sources
+    from ..operators import sources
 
     return sources.audio_strip_search(context.scene, edit_text)
 
 
 def system_voice_status() -> tuple[bool, str]:
     """(available, message) of the OS voices, for the panel; pyttsx3 is asked on first use only."""
-    from .operators import sources
+    from ..operators import sources
 
     ok, message, _ = sources.system_voices()
     return ok, message
@@ -156,11 +156,11 @@ _rig_cache: dict[str, tuple[str, ...]] = {}
 def rig_match(obj, rig_name: str) -> tuple[int, int, list[str]]:
     """(mapped, wanted, missing names) of a rig preset's shape keys on ``obj`` — for the panel's count."""
     if rig_name in (AUTO_RIG, ""):
-        from .operators.speaking import resolve_rig
+        from ..operators.speaking import resolve_rig
 
         rig_name = resolve_rig(obj)
     if rig_name not in _rig_cache:
-        from .core import SpeechError, load_rig
+        from ..core import SpeechError, load_rig
 
         try:
             _rig_cache[rig_name] = load_rig(rig_name).keys

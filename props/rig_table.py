@@ -15,7 +15,8 @@ import re
 
 import bpy
 
-from .core.rig import ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigPreset, detect_rig, load_rig, rig_from_data
+from .preferences import ADDON_PACKAGE
+from ..core.rig import ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigPreset, detect_rig, load_rig, rig_from_data
 
 _applying = False  # set while the table is filled, so its update callbacks do not re-animate per row
 
@@ -26,7 +27,7 @@ def _edited(self, context):
         return
     tables = getattr(context.scene, "expressive_speech_rules", None)
     if tables is None or tables.live:
-        from .operators import live
+        from ..operators import live
 
         live.reapply(context, source="rig")
 
@@ -178,7 +179,7 @@ def dumps(data: dict) -> str:
 def user_presets_dir() -> str:
     """User rig presets: the extension's user folder (or, as a legacy add-on, a presets folder)."""
     try:
-        base = bpy.utils.extension_path_user(__package__, path="rig_presets", create=True)
+        base = bpy.utils.extension_path_user(ADDON_PACKAGE, path="rig_presets", create=True)
     except (ValueError, RuntimeError, TypeError):
         base = os.path.join(bpy.utils.user_resource("SCRIPTS", path="presets", create=True),
                             "expressive_speech", "rig_presets")
