@@ -2,7 +2,8 @@
 
 import bpy
 
-from . import chat, cli, demo_head, manage, morphs, rig, rules, speak
+from ..props import hooks
+from . import chat, cli, demo_head, live, manage, morphs, rig, rules, sources, speak, speaking
 
 classes = (*speak.classes, *manage.classes, *demo_head.classes, *morphs.classes, *rules.classes, *rig.classes,
            *chat.classes)
@@ -10,6 +11,8 @@ _cli_handles = []
 
 
 def register() -> None:
+    hooks.install(reanimate=live.reapply, resolve_rig=speaking.resolve_rig, system_voices=sources.system_voices,
+                  system_voice_search=sources.system_voice_search, audio_strip_search=sources.audio_strip_search)
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.VIEW3D_MT_mesh_add.append(demo_head.menu_func)
@@ -25,3 +28,4 @@ def unregister() -> None:
     bpy.types.VIEW3D_MT_mesh_add.remove(demo_head.menu_func)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)
+    hooks.uninstall()

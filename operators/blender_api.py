@@ -4,7 +4,6 @@ fast shape-key actions, NLA strips, sound strips, scene helpers; tested on bpy 4
 from __future__ import annotations
 
 import os
-import wave
 from collections.abc import Callable, Iterable, Mapping
 from typing import NamedTuple
 
@@ -404,6 +403,8 @@ def _remove_sound_strip(strips, strip) -> None:
 
 
 def _wav_frames(filepath: str, fps: float) -> int | None:
+    import wave
+
     try:
         with wave.open(filepath, "rb") as w:
             return max(1, round(w.getnframes() / w.getframerate() * fps))

@@ -9,17 +9,18 @@ its own NLA) written from the same tracks, filtered to the keys it has. All acti
 
 from __future__ import annotations
 
-import uuid
-
 import bpy
 
 from . import blender_api as api
+from . import lines
 
 PROP_LINE = "speech_line"          # the same id on every action of one spoken line
 PROP_FOLLOWS = "speech_follows"    # on a follower: the name of the mesh that spoke the line
 
 
 def new_line_id() -> str:
+    import uuid
+
     return uuid.uuid4().hex
 
 
@@ -89,32 +90,28 @@ def remove_followers(line_ids, keep=()) -> None:
 
 def linked_meshes(scene, obj) -> list:
     """The other meshes of the scene holding actions of ``obj``'s lines."""
-    from . import speaking
-
-    ids = {a.get(PROP_LINE) for a in speaking.our_actions(obj)} - {None, ""}
+    ids = {a.get(PROP_LINE) for a in lines.our_actions(obj)} - {None, ""}
     if not ids:
         return []
     out = []
     for o in scene.objects:
         if o is obj or o.type != "MESH" or getattr(o.data, "shape_keys", None) is None:
             continue
-        if any(a.get(PROP_LINE) in ids for a in speaking.our_actions(o)):
+        if any(a.get(PROP_LINE) in ids for a in lines.our_actions(o)):
             out.append(o)
     return out
 
 
 def check_followers(meshes, channels) -> list:
     """The meshes that get a follower action (they carry some of the tracks' keys); TargetError on tweak mode."""
-    from .speaking import TargetError
-
     out = []
     for m in meshes:
         if not set(channels) & _keys_of(m):
             continue
         anim = m.data.shape_keys.animation_data
         if anim is not None and anim.use_tweak_mode:
-            raise TargetError(f"the NLA of '{m.name}' is in tweak mode: leave tweak mode (Tab in the NLA "
-                              "editor) before speaking; nothing was written")
+            raise lines.TargetError(f"the NLA of '{m.name}' is in tweak mode: leave tweak mode (Tab in the NLA "
+                                    "editor) before speaking; nothing was written")
         out.append(m)
     return out
 
@@ -122,8 +119,6 @@ def check_followers(meshes, channels) -> list:
 def write_followers(scene, leader, action, channels, meshes, strip_name: str, start: float, label: str) -> list:
     """Write one follower action per mesh from ``channels`` (the leader's tracks), each in its mesh's NLA
     at ``start``; a line of that mesh already starting there is replaced. Returns the driven meshes."""
-    from . import speaking
-
     at = f"{int(round(start))}"
     line_id = action[PROP_LINE]
     driven = []
@@ -133,23 +128,23 @@ def write_followers(scene, leader, action, channels, meshes, strip_name: str, st
         sub = {k: v for k, v in channels.items() if k in names}
         if not sub:
             continue
-        replaced = [a for a in speaking.our_actions(m) if abs(float(a.get(speaking.PROP_START, -1e9)) - start) < 0.5
+        replaced = [a for a in lines.our_actions(m) if abs(float(a.get(lines.PROP_START, -1e9)) - start) < 0.5
                     and a.get(PROP_LINE) != line_id]
         for old in replaced:
             if not old.get(PROP_FOLLOWS):  # a line the mesh spoke itself: drop its sound, markers, followers
-                speaking.forget_line(scene, old)
+                lines.forget_line(scene, old)
                 remove_followers([old.get(PROP_LINE)])
             api.remove_nla_strips(key, lambda s, a=old: s.action == a, remove_actions=False)
-        result = api.write_shape_key_action(key, speaking._fit(f"Speech {m.name} {at}: {label}"), sub)
+        result = api.write_shape_key_action(key, lines.fit(f"Speech {m.name} {at}: {label}"), sub)
         follower = result.action
         follower[api.OWNER_PROP] = True
-        for prop in (speaking.PROP_TEXT, speaking.PROP_START, PROP_LINE):
+        for prop in (lines.PROP_TEXT, lines.PROP_START, PROP_LINE):
             follower[prop] = action[prop]
-        follower[speaking.PROP_OBJECT] = m.name
+        follower[lines.PROP_OBJECT] = m.name
         follower[PROP_FOLLOWS] = leader.name
-        follower[speaking.PROP_MARKERS] = []
+        follower[lines.PROP_MARKERS] = []
         follower.use_fake_user = False
-        api.place_nla_strip(key, follower, start, speaking.TRACK_NAME, strip_name)
+        api.place_nla_strip(key, follower, start, lines.TRACK_NAME, strip_name)
         for old in replaced:
             if old != follower and old.users == 0:
                 bpy.data.actions.remove(old)

@@ -16,9 +16,13 @@ from dataclasses import dataclass, replace
 
 import bpy
 
-from ..core import Settings, SpeechError, perform
-from ..core.agent import Agent, AgentRules, AgentState, Turn, load_agent
+from .. import core
 from . import speaking
+from .headless import audio_folder, find_face, open_mouth_frame, save_blend, voice_overrides
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from ..core import Agent, AgentRules, Settings, Turn
 
 HISTORY_LIMIT = 500  # exchanges kept in the .blend (the agent's own state keeps its last 200)
 
@@ -47,10 +51,10 @@ def agent_rules(path: str | None = None) -> AgentRules:
     try:
         stamp = os.path.getmtime(path) if path else 0.0
     except OSError:
-        raise SpeechError(f"agent file {path} not found") from None
+        raise core.SpeechError(f"agent file {path} not found") from None
     cached = _rules_cache.get(path)
     if cached is None or cached[0] != stamp:
-        cached = (stamp, load_agent(path or None))
+        cached = (stamp, core.load_agent(path or None))
         _rules_cache[path] = cached
     return cached[1]
 
@@ -59,8 +63,8 @@ def make_agent(chat) -> Agent:
     """The scene's conversation as a core Agent (a fresh copy of the state: nothing is stored until a reply
     has been spoken)."""
     rules = agent_rules(chat.agent_file)
-    state = AgentState.from_json(chat.state) if chat.state.strip() else None
-    return Agent(rules, state)
+    state = core.AgentState.from_json(chat.state) if chat.state.strip() else None
+    return core.Agent(rules, state)
 
 
 def last_end(obj: bpy.types.Object) -> float | None:
@@ -102,7 +106,7 @@ def say(scene: bpy.types.Scene, obj: bpy.types.Object | None, phrase: str, setti
     chat = chat_props(scene)
     agent = make_agent(chat)
     turn = agent.reply(phrase if isinstance(phrase, str) else "")
-    performance = perform(turn.reply, speaking.settings_for(scene, settings), rule_tables.rulebook(scene))
+    performance = core.perform(turn.reply, speaking.settings_for(scene, settings), rule_tables.rulebook(scene))
     start = float(start_frame) if start_frame is not None else reply_start(scene, obj, performance)
     result = speaking.write_performance(scene, obj, performance, replace(options, start_frame=start),
                                         window_manager)
@@ -170,7 +174,7 @@ class SPEECH_OT_chat_say(speaking.FaceOperator, bpy.types.Operator):
             settings = speaking.core_settings(props, None, obj)
             result = say(scene, obj, phrase, settings, _options(context, props),
                          window_manager=context.window_manager)
-        except (SpeechError, RuntimeError, OSError) as exc:
+        except (core.SpeechError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         speaking.remember_line(props, result.speak.performance, result.start_frame)
@@ -209,9 +213,9 @@ def _phrases(args):
             with open(args.chat_file, encoding="utf-8") as fh:
                 lines = fh.read().splitlines()
         except UnicodeDecodeError:
-            raise SpeechError(f"cannot read {args.chat_file}: not UTF-8 text") from None
+            raise core.SpeechError(f"cannot read {args.chat_file}: not UTF-8 text") from None
         except OSError as exc:
-            raise SpeechError(f"cannot read {args.chat_file}: {exc.strerror or exc}") from None
+            raise core.SpeechError(f"cannot read {args.chat_file}: {exc.strerror or exc}") from None
         yield from lines
         return
     for line in sys.stdin:
@@ -223,7 +227,7 @@ def run_chat(args, context, out=print) -> tuple[bpy.types.Object, list[ChatResul
 
     Returns the face and the results; raises SpeechError on the first failure (earlier replies stay)."""
     if args.text is not None or args.text_file:
-        raise SpeechError("--chat answers phrases from stdin or --chat-file: it takes no --text/--text-file")
+        raise core.SpeechError("--chat answers phrases from stdin or --chat-file: it takes no --text/--text-file")
     scene = context.scene
     props = scene.expressive_speech
     chat = chat_props(scene)
@@ -231,9 +235,7 @@ def run_chat(args, context, out=print) -> tuple[bpy.types.Object, list[ChatResul
         chat.agent_file = os.path.abspath(args.agent)
     rules = agent_rules(chat.agent_file)  # a malformed agent file fails before anything is read or touched
     if chat.state.strip():
-        AgentState.from_json(chat.state)
-    from .cli import audio_folder, find_face, voice_overrides
-
+        core.AgentState.from_json(chat.state)
     obj = find_face(args, context)
     if obj is None:
         from .demo_head import build_demo_head
@@ -246,31 +248,29 @@ def run_chat(args, context, out=print) -> tuple[bpy.types.Object, list[ChatResul
         start = args.start if (n == 1 and args.start is not None) else None
         try:
             result = say(scene, obj, phrase, settings, options, start_frame=start)
-        except SpeechError as exc:
-            raise SpeechError(f"phrase {n}: {exc}") from None
+        except core.SpeechError as exc:
+            raise core.SpeechError(f"phrase {n}: {exc}") from None
         results.append(result)
         speaking.remember_line(props, result.speak.performance, result.start_frame)
         for warning in result.speak.warnings:
             print(f"speak: warning: {' '.join(str(warning).split())}", file=sys.stderr)
         out(f"speak: {n}: {result.summary(obj.name, rules.name)}", flush=True)
     if not results:
-        raise SpeechError("--chat: no phrases (one a line on stdin, or in --chat-file)")
+        raise core.SpeechError("--chat: no phrases (one a line on stdin, or in --chat-file)")
     return obj, results
 
 
-def headless(args, context) -> int:
+def headless_chat(args, context) -> int:
     """`speak --chat`: the conversation, then --output / --render / --still as for a single line."""
-    from . import cli
-
     scene = context.scene
     obj, results = run_chat(args, context)
     first, last = results[0], results[-1]
     if args.output:
-        print(f"speak: saved {cli.save_blend(args.output)}")
+        print(f"speak: saved {save_blend(args.output)}")
     if args.still:
         from .preview import render_still
 
-        frame = int(round(last.start_frame)) + cli.open_mouth_frame(last.speak.performance)
+        frame = int(round(last.start_frame)) + open_mouth_frame(last.speak.performance)
         render_still(scene, obj, os.path.abspath(args.still), frame, size=args.size)
         print(f"speak: still {os.path.abspath(args.still)} (frame {frame}, the last reply)")
     if args.render:
@@ -283,5 +283,5 @@ def headless(args, context) -> int:
     return 0
 
 
-__all__ = ["ChatResult", "agent_rules", "headless", "last_end", "lead_in", "make_agent", "reply_start", "reset",
+__all__ = ["ChatResult", "agent_rules", "headless_chat", "last_end", "lead_in", "make_agent", "reply_start", "reset",
            "run_chat", "say"]

@@ -2,27 +2,24 @@
 
 from __future__ import annotations
 
-import argparse
+import math
 import os
 import sys
 
 import bpy
-import numpy as np
 
-from ..core import SpeechError, available_rigs
-from ..core.rig import ABSTRACT_CHANNELS
+from .. import core
 from . import sources, speaking
-
-# abstract shapes with the jaw open: the still is taken where they peak
-OPEN_SHAPES = ("aah", "bigaah", "eh", "oh", "i", "ee", "oohq")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump, no SystemExit traceback
-        raise SpeechError(message)
+from .headless import audio_folder, find_face, open_mouth_frame, save_blend, voice_overrides
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import argparse  # not at register
+
+    class _Parser(argparse.ArgumentParser):
+        def error(self, message):  # one line, no usage dump, no SystemExit traceback
+            raise core.SpeechError(message)
+
     p = _Parser(prog="blender -b face.blend -c speak",
                 description="Speak an emotion-tagged line on a face's shape keys and save the result.")
     src = p.add_mutually_exclusive_group()
@@ -33,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--voice", default=None, help="eSpeak NG voice or language (default: the scene's, en-us)")
     p.add_argument("--rate", type=int, default=None, help="words per minute (80–450)")
     p.add_argument("--pitch", type=int, default=None, help="0–100, 50 = the voice's own")
-    p.add_argument("--rig", default=None, help="rig preset: " + ", ".join(available_rigs()))
+    p.add_argument("--rig", default=None, help="rig preset: " + ", ".join(core.available_rigs()))
     p.add_argument("--start", type=int, default=None, help="start frame (default: the scene's current frame)")
     p.add_argument("--markers", action="store_true", help="add a timeline marker per word")
     p.add_argument("--no-coarticulation", action="store_true", help="visemes only, no coarticulation rules")
@@ -55,9 +52,9 @@ def _writable_folder(path: str, what: str) -> str:
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as exc:
-        raise SpeechError(f"cannot create the folder for {what} {path}: {exc.strerror or exc}") from None
+        raise core.SpeechError(f"cannot create the folder for {what} {path}: {exc.strerror or exc}") from None
     if not os.access(folder, os.W_OK):
-        raise SpeechError(f"cannot write {what} {path}: folder {folder} is not writable")
+        raise core.SpeechError(f"cannot write {what} {path}: folder {folder} is not writable")
     return folder
 
 
@@ -65,37 +62,12 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split()) or "unknown error"
 
 
-def find_face(args, context) -> bpy.types.Object | None:
-    """The face to speak on; None when there is none and ``--demo-head`` asks for one (added later, once
-    nothing can fail any more)."""
-    try:
-        return speaking.find_target(context, args.object)
-    except speaking.TargetError:
-        if not args.demo_head or args.object:
-            raise
-    return None
-
-
-def voice_overrides(args) -> dict:
-    """Command-line voice options that override the scene's settings."""
-    overrides = {k: v for k, v in (("voice", args.voice), ("rate", args.rate), ("pitch", args.pitch),
-                                   ("rig", args.rig)) if v is not None}
-    if args.no_coarticulation:
-        overrides["coarticulation"] = False
-    return overrides
-
-
-def audio_folder(args) -> str:
-    """With --output the audio goes to a speech/ folder beside the saved .blend."""
-    return os.path.join(os.path.dirname(os.path.abspath(args.output)), "speech") if args.output else "//speech/"
-
-
 def run(argv: list[str], context=None) -> int:
     """The whole headless job; prints one line per result or error, returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
         return _run(args, context or bpy.context)
-    except SpeechError as exc:
+    except core.SpeechError as exc:
         print(f"speak: error: {_one_line(exc)}", file=sys.stderr)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
@@ -112,9 +84,9 @@ def _read_text(args, props) -> str:
             with open(args.text_file, encoding="utf-8") as fh:
                 return fh.read()
         except UnicodeDecodeError:
-            raise SpeechError(f"cannot read {args.text_file}: not UTF-8 text") from None
+            raise core.SpeechError(f"cannot read {args.text_file}: not UTF-8 text") from None
         except OSError as exc:
-            raise SpeechError(f"cannot read {args.text_file}: {exc.strerror or exc}") from None
+            raise core.SpeechError(f"cannot read {args.text_file}: {exc.strerror or exc}") from None
     return args.text if args.text is not None else props.text
 
 
@@ -123,14 +95,14 @@ def _run(args, context) -> int:
     props = scene.expressive_speech
     text = _read_text(args, props)
     if args.size < 16 or args.size > 4096:
-        raise SpeechError(f"--size {args.size}: expected 16–4096 pixels")
+        raise core.SpeechError(f"--size {args.size}: expected 16–4096 pixels")
     for path, what in ((args.output, "the .blend"), (args.render, "the video"), (args.still, "the still")):
         if path:
             _writable_folder(path, what)
     if args.chat or args.chat_file:
-        from .chat import headless
+        from .chat import headless_chat
 
-        return headless(args, context)
+        return headless_chat(args, context)
     obj = find_face(args, context)
     overrides = voice_overrides(args)
     overrides.update(sources.cli_overrides(args, scene))
@@ -157,7 +129,7 @@ def _run(args, context) -> int:
     print(f"speak: {result.summary(obj.name)}")
     start = int(round(start_frame))
     # the video runs on to the end of the strip, so the expression's release is in it
-    end = max(start, int(np.ceil(max(start_frame + performance.tracks.frame_end, result.strip.frame_end))))
+    end = max(start, int(math.ceil(max(start_frame + performance.tracks.frame_end, result.strip.frame_end))))
     if args.output:
         out = save_blend(args.output)
         print(f"speak: saved {out}")
@@ -173,40 +145,6 @@ def _run(args, context) -> int:
         render_video(scene, obj, os.path.abspath(args.render), start, end, size=args.size)
         print(f"speak: video {os.path.abspath(args.render)} (frames {start}–{end})")
     return 0
-
-
-def save_blend(path: str) -> str:
-    """Save as ``path`` with relative paths (the audio as //speech/…), leaving no .blend1 behind."""
-    out = os.path.abspath(path)
-    backup = out + "1"
-    had_backup = os.path.exists(backup)
-    filepaths = bpy.context.preferences.filepaths
-    versions = filepaths.save_version
-    try:
-        filepaths.save_version = 0
-        bpy.ops.wm.save_as_mainfile(filepath=out, check_existing=False, relative_remap=True)
-        if any(not s.filepath.startswith("//") and s.packed_file is None for s in bpy.data.sounds):
-            # the relative-paths preference is off: make them relative now the file has a folder
-            bpy.ops.file.make_paths_relative()
-            bpy.ops.wm.save_mainfile()
-    finally:
-        filepaths.save_version = versions
-    if not had_backup and os.path.exists(backup):
-        os.remove(backup)
-    return out
-
-
-def open_mouth_frame(performance) -> int:
-    """Frame (from the line's start) where the rig's open-mouth shapes weigh most."""
-    tracks, rig = performance.tracks, performance.rig
-    rows = [ABSTRACT_CHANNELS.index(s) for s in OPEN_SHAPES if s in ABSTRACT_CHANNELS]
-    weights = np.asarray(rig.matrix)[rows].sum(axis=0)
-    frames = np.arange(0, max(1, int(np.ceil(tracks.frame_end))) + 1, dtype=float)
-    openness = np.zeros_like(frames)
-    for key, w in zip(rig.keys, weights):
-        if w > 0 and key in tracks.channels:
-            openness += w * tracks.evaluate(key, frames)
-    return int(frames[int(np.argmax(openness))]) if openness.any() else int(frames[len(frames) // 2])
 
 
 def command(argv: list[str]) -> int:

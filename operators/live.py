@@ -3,52 +3,31 @@ timings stored on its action — no new TTS run — and its keys rewritten in pl
 
 from __future__ import annotations
 
-import json
 import time
-from dataclasses import asdict, replace
+from dataclasses import replace
 
 import bpy
 
-from ..core import Settings, SpeechError, animate, parse
-from ..core.animation import AnimationSettings
-from ..core.utterance_io import dumps, loads
+from .. import core
+from ..props import rig_table, rule_tables
 from . import blender_api as api
-from . import speaking
+from . import character, speaking
+from .lines import PROP_SOURCE, PROP_UTTERANCE, our_actions, store, stored_settings
 
-PROP_UTTERANCE, PROP_SOURCE, PROP_SETTINGS = "speech_utterance", "speech_source", "speech_settings"
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from ..core import Settings
+
 AB_PROP = "speech_ab"  # on an A/B copy: "no-coarticulation"
+
 last_timing: dict[str, float] = {}
-
-
-def store(action: bpy.types.Action, performance) -> None:
-    """Keep what re-animation needs on the action (saved with the .blend)."""
-    action[PROP_UTTERANCE] = dumps(performance.utterance)
-    action[PROP_SOURCE] = performance.script.source
-    s = performance.settings
-    action[PROP_SETTINGS] = json.dumps({"voice": s.voice, "rate": s.rate, "pitch": s.pitch, "backend": s.backend,
-                                        "rig": s.rig, "coarticulation": s.coarticulation,
-                                        "disabled_rules": list(s.disabled_rules),
-                                        "animation": asdict(s.animation)})
-
-
-def stored_settings(action: bpy.types.Action) -> Settings:
-    try:
-        data = json.loads(action[PROP_SETTINGS])
-        anim = AnimationSettings(**data.pop("animation"))
-        data["disabled_rules"] = tuple(data.get("disabled_rules", ()))
-        return Settings(**data, animation=anim)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise SpeechError(f"line '{action.name}' has no readable stored settings ({exc}); speak it again") from None
 
 
 def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: Settings) -> int:
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
-    script = parse(action[PROP_SOURCE])
-    utterance = loads(action[PROP_UTTERANCE])
-    from ..props import rig_table
-    from . import character
-
-    performance = animate(script, utterance, settings, rules, rig_table.rig_for(obj))
+    script = core.parse(action[PROP_SOURCE])
+    utterance = core.load_utterance(action[PROP_UTTERANCE])
+    performance = core.animate(script, utterance, settings, rules, rig_table.rig_for(obj))
     key = obj.data.shape_keys
     names = {kb.name for kb in key.key_blocks}
     props = {k: action[k] for k in action.keys()}
@@ -70,7 +49,7 @@ def lines_of(scene: bpy.types.Scene):
     for obj in scene.objects:
         if obj.type != "MESH" or getattr(obj.data, "shape_keys", None) is None:
             continue
-        for action in speaking.our_actions(obj):
+        for action in our_actions(obj):
             if PROP_UTTERANCE in action:
                 yield obj, action
 
@@ -89,8 +68,6 @@ def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Ob
 
 def reapply(context, source: str = "") -> int:
     """Re-animate every line in the scene with its tables and controls; returns lines redone."""
-    from ..props import rule_tables
-
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)
@@ -99,7 +76,7 @@ def reapply(context, source: str = "") -> int:
         try:
             reanimate_action(obj, action, rules, current_settings(scene, stored_settings(action), obj))
             done += 1
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             print(f"Expressive Speech: {exc}")
     last_timing["seconds"] = time.perf_counter() - started
     last_timing["lines"] = done

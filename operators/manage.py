@@ -62,7 +62,7 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Actio
         for strip in track.strips:
             if strip.action is not None and strip.action.name_full in ours:
                 strip.mute = False
-    action = api.bake_nla_to_action(key, speaking._fit(f"Speech {obj.name} (baked)"), scene)
+    action = api.bake_nla_to_action(key, speaking.fit(f"Speech {obj.name} (baked)"), scene)
     action[BAKED_PROP] = obj.name
     action[api.OWNER_PROP] = True
     for track in anim.nla_tracks:

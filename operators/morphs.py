@@ -9,13 +9,15 @@ import bpy
 import numpy as np
 from bpy_extras.io_utils import ImportHelper
 
-from ..core import half_shapes, obj_morphs
-from ..core.errors import SpeechError
-from ..core.expressions import EXPRESSIONS
+from .. import core
 from . import blender_api as api
 from . import speaking
 
 MOUTH_KEYS = ("aah", "bigaah", "B,M,P", "ooh,Q", "ee", "W", "oh")
+
+# core.half_shapes.UPPER_GROUP, spelled out so that registering the operator needs no core import
+# (tests/blender/test_registration.py checks they agree)
+UPPER_GROUP = "upper_face"
 
 
 def _coords(block) -> np.ndarray:
@@ -43,23 +45,23 @@ def make_half_shapes(obj: bpy.types.Object, above: float = 0.12, falloff: float 
     key = obj.data.shape_keys
     blocks = key.key_blocks
     basis = _coords(key.reference_key)
-    upper = _group_weights(obj, half_shapes.UPPER_GROUP)
-    source = f"vertex group '{half_shapes.UPPER_GROUP}'"
+    upper = _group_weights(obj, UPPER_GROUP)
+    source = f"vertex group '{UPPER_GROUP}'"
     if upper is None:
         mouth = [_coords(blocks[n]) - basis for n in MOUTH_KEYS if n in blocks]
         if not mouth:
-            raise SpeechError(f"'{obj.name}' has neither a '{half_shapes.UPPER_GROUP}' vertex group nor mouth "
+            raise core.SpeechError(f"'{obj.name}' has neither a '{UPPER_GROUP}' vertex group nor mouth "
                               f"shape keys ({', '.join(MOUTH_KEYS)}) to find the mouth")
-        centre = half_shapes.mouth_centre(basis, mouth)
+        centre = core.half_shapes.mouth_centre(basis, mouth)
         height = float(basis[:, 2].max() - basis[:, 2].min())
-        boundary = half_shapes.default_boundary(basis, centre, above)
-        upper = half_shapes.band_weights(basis, boundary, falloff * height)
+        boundary = core.half_shapes.default_boundary(basis, centre, above)
+        upper = core.half_shapes.band_weights(basis, boundary, falloff * height)
         source = f"height band at z = {boundary:.3f}"
     made, skipped = [], []
-    for expr in EXPRESSIONS:
+    for expr in core.EXPRESSIONS:
         if expr not in blocks:
             continue
-        up, low = half_shapes.split(basis, _coords(blocks[expr]), upper)
+        up, low = core.half_shapes.split(basis, _coords(blocks[expr]), upper)
         for suffix, coords in (("upper", up), ("lower", low)):
             if suffix == "lower" and not lower:
                 continue
@@ -83,7 +85,7 @@ class SPEECH_OT_make_half_shapes(speaking.FaceOperator, bpy.types.Operator):
 
     above: bpy.props.FloatProperty(name="Boundary", default=0.12, min=-0.5, max=0.5,
                                    description="Cut this fraction of the face height above the mouth centre "
-                                               f"(ignored when the mesh has a '{half_shapes.UPPER_GROUP}' "
+                                               f"(ignored when the mesh has a '{UPPER_GROUP}' "
                                                "vertex group)")
     falloff: bpy.props.FloatProperty(name="Falloff", default=0.08, min=0.0, max=0.5,
                                      description="Width of the smooth blend across the boundary, "
@@ -94,12 +96,12 @@ class SPEECH_OT_make_half_shapes(speaking.FaceOperator, bpy.types.Operator):
 
     def execute(self, context):
         obj = context.active_object
-        if not any(e in obj.data.shape_keys.key_blocks for e in EXPRESSIONS):
-            self.report({"ERROR"}, f"'{obj.name}' has no expression shape keys ({', '.join(EXPRESSIONS)})")
+        if not any(e in obj.data.shape_keys.key_blocks for e in core.EXPRESSIONS):
+            self.report({"ERROR"}, f"'{obj.name}' has no expression shape keys ({', '.join(core.EXPRESSIONS)})")
             return {"CANCELLED"}
         try:
             made, skipped, source = make_half_shapes(obj, self.above, self.falloff, self.lower, self.overwrite)
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         text = f"Made {len(made)} half-shapes on '{obj.name}' ({source})"
@@ -112,34 +114,34 @@ class SPEECH_OT_make_half_shapes(speaking.FaceOperator, bpy.types.Operator):
 def import_morph_set(context, filepath: str) -> tuple[bpy.types.Object, list[str], list[str]]:
     """Import a base OBJ with Blender's importer and add each sibling morph OBJ as a shape key."""
     if not os.path.isfile(filepath):
-        raise SpeechError(f"no such file: {filepath}")
-    base_points = obj_morphs.read_obj_vertices(filepath)
+        raise core.SpeechError(f"no such file: {filepath}")
+    base_points = core.obj_morphs.read_obj_vertices(filepath)
     if len(base_points) == 0:
-        raise SpeechError(f"{filepath} has no vertices")
-    morphs = obj_morphs.find_morphs(filepath)
+        raise core.SpeechError(f"{filepath} has no vertices")
+    morphs = core.obj_morphs.find_morphs(filepath)
     before = set(bpy.data.objects)
     importer = bpy.ops.wm.obj_import
     importer(filepath=filepath, use_split_objects=False, use_split_groups=False)
     new = [o for o in bpy.data.objects if o not in before and o.type == "MESH"]
     if len(new) != 1:
-        raise SpeechError(f"importing {filepath} gave {len(new)} meshes; expected one")
+        raise core.SpeechError(f"importing {filepath} gave {len(new)} meshes; expected one")
     obj = new[0]
     mesh = obj.data
     if len(mesh.vertices) != len(base_points):
-        raise SpeechError(f"the importer changed the vertex count of {os.path.basename(filepath)} "
+        raise core.SpeechError(f"the importer changed the vertex count of {os.path.basename(filepath)} "
                           f"({len(base_points)} → {len(mesh.vertices)}); cannot match morphs")
     imported = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertices.foreach_get("co", imported)
-    A = obj_morphs.fit_transform(base_points, imported.reshape(-1, 3).astype(float))
+    A = core.obj_morphs.fit_transform(base_points, imported.reshape(-1, 3).astype(float))
     obj.shape_key_add(name="Basis", from_mix=False)
     added, skipped = [], []
     for morph in morphs:
-        points = obj_morphs.read_obj_vertices(morph.path)
+        points = core.obj_morphs.read_obj_vertices(morph.path)
         if len(points) != len(base_points):
             skipped.append(f"{morph.path.name} ({len(points)} vertices, base has {len(base_points)})")
             continue
         block = api.add_shape_key(obj, morph.name)
-        block.data.foreach_set("co", obj_morphs.apply_transform(A, points).astype(np.float32).ravel())
+        block.data.foreach_set("co", core.obj_morphs.apply_transform(A, points).astype(np.float32).ravel())
         added.append(morph.name)
     mesh.update()
     return obj, added, skipped
@@ -159,7 +161,7 @@ class SPEECH_OT_import_morph_set(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         try:
             obj, added, skipped = import_morph_set(context, self.filepath)
-        except (SpeechError, RuntimeError) as exc:
+        except (core.SpeechError, RuntimeError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         if skipped:

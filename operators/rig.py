@@ -7,9 +7,8 @@ import os
 
 import bpy
 
+from .. import core
 from ..props import rig_table
-from ..core import SpeechError
-from ..core.rig import ABSTRACT_CHANNELS, available_rigs
 from . import live
 
 
@@ -31,7 +30,7 @@ _preset_cache: list = []
 def _preset_items(self, context):
     _preset_cache.clear()
     _preset_cache.append(("AUTO", "Auto", "The preset that fits most of the face's shape keys (tolerant names)"))
-    _preset_cache.extend((n, n.replace("_", " ").title(), f"presets/rigs/{n}.toml") for n in available_rigs())
+    _preset_cache.extend((n, n.replace("_", " ").title(), f"presets/rigs/{n}.toml") for n in core.available_rigs())
     return _preset_cache
 
 
@@ -65,14 +64,14 @@ class SPEECH_OT_rig_table_setup(_FaceOp, bpy.types.Operator):
     def invoke(self, context, event):
         if not self.properties.is_property_set("preset"):
             choice = context.scene.expressive_speech.rig
-            self.preset = choice if choice in available_rigs() else "AUTO"
+            self.preset = choice if choice in core.available_rigs() else "AUTO"
         return self.execute(context)
 
     def execute(self, context):
         obj = _face(context)
         try:
             rig = rig_table.init_from_preset(obj, self.preset)
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         st = rig_table.status(obj)
@@ -119,7 +118,7 @@ class SPEECH_OT_rig_entry(_FaceOp, bpy.types.Operator):
     def execute(self, context):
         table = rig_table.table_of(_face(context))
         if self.action == "ADD":
-            if self.shape not in ABSTRACT_CHANNELS:
+            if self.shape not in core.ABSTRACT_CHANNELS:
                 self.report({"ERROR"}, f"unknown abstract shape {self.shape!r}")
                 return {"CANCELLED"}
             prior = [i for i, e in enumerate(table.entries) if e.shape == self.shape]
@@ -155,7 +154,7 @@ class SPEECH_OT_rig_preset_save(_FaceOp, bpy.types.Operator):
         obj = _face(context)
         try:
             path = rig_table.save_preset(rig_table.table_of(obj), self.name)
-        except (ValueError, OSError, SpeechError) as exc:
+        except (ValueError, OSError, core.SpeechError) as exc:
             self.report({"ERROR"}, f"cannot save the rig preset: {exc}")
             return {"CANCELLED"}
         self.report({"INFO"}, f"Saved rig preset {path}")
@@ -185,7 +184,7 @@ class SPEECH_OT_rig_preset_load(_FaceOp, bpy.types.Operator):
             return {"CANCELLED"}
         try:
             rig = rig_table.load_preset(obj, path)
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             self.report({"ERROR"}, f"{exc} — the table was left as it was")
             return {"CANCELLED"}
         n = _live(context)

@@ -8,15 +8,17 @@ import os
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
+from .. import core
 from ..props import rule_tables
-from ..core import RuleError, SpeechError, default_rules
-from ..core import rulesets as rs
-from ..core.rulefile import PRESETS_DIR
 from . import live, speaking
 
 TABLES = [("rules", "Coarticulation", ""), ("visemes", "Visemes", ""), ("emotions", "Emotions", ""),
           ("constraints", "Constraints", "")]
-SHIPPED = PRESETS_DIR / "rules"
+
+
+def _shipped():
+    """The shipped rule-set presets (presets/rules/)."""
+    return core.PRESETS_DIR / "rules"
 
 
 def user_presets_dir() -> str:
@@ -31,7 +33,7 @@ def user_presets_dir() -> str:
 
 def preset_items(self, context):
     items = [(f"shipped:{p.stem}", p.stem.replace("_", " ").title(), f"shipped preset {p.name}")
-             for p in sorted(SHIPPED.glob("*.toml"))]
+             for p in sorted(_shipped().glob("*.toml"))]
     try:
         user = sorted(f for f in os.listdir(user_presets_dir()) if f.endswith(".toml"))
     except OSError:
@@ -46,15 +48,15 @@ def _tables(context):
 
 def load_into_tables(tables, path: str) -> list[str]:
     """Validate a rule-set file completely, then replace the tables it has sections for."""
-    book = default_rules()
-    loaded = rs.load_ruleset(path, book.phoneset)  # raises RuleError; tables untouched then
+    book = core.default_rules()
+    loaded = core.rulesets.load_ruleset(path, book.phoneset)  # raises RuleError; tables untouched then
     if not tables.initialised:
         rule_tables.reset(tables)
     visemes = None
     if "visemes_partial" in loaded:
         current = {r["phone"]: r["recipe"] for r in rule_tables.viseme_rows(tables)}
         for phone, value in loaded["visemes_partial"].items():
-            current[book.phoneset.canonical(phone)] = rs.value_text(value)
+            current[book.phoneset.canonical(phone)] = core.rulesets.value_text(value)
         visemes = [{"phone": p, "recipe": r} for p, r in current.items()]
     rule_tables.fill(tables, loaded.get("coarticulation"), visemes, loaded.get("expressions"))
     return [k for k in ("coarticulation", "visemes_partial", "expressions") if k in loaded]
@@ -71,7 +73,7 @@ def save_tables(tables, path: str) -> list[str]:
                                                             ("emotion", tables.emotions),
                                                             ("constraint", tables.constraints))
                for item in items if item.error]
-    text = rs.dump_ruleset(valid(rule_tables.rule_rows(tables), tables.rules),
+    text = core.rulesets.dump_ruleset(valid(rule_tables.rule_rows(tables), tables.rules),
                            valid(rule_tables.viseme_rows(tables), tables.visemes),
                            valid(rule_tables.emotion_rows(tables), tables.emotions),
                            valid(rule_tables.constraint_rows(tables), tables.constraints),
@@ -189,7 +191,7 @@ class SPEECH_OT_ruleset_preset(bpy.types.Operator):
 
     def execute(self, context):
         kind, _, name = self.preset.partition(":")
-        folder = str(SHIPPED) if kind == "shipped" else user_presets_dir()
+        folder = str(_shipped()) if kind == "shipped" else user_presets_dir()
         path = os.path.join(folder, f"{name}.toml")
         return _load(self, context, path)
 
@@ -198,7 +200,7 @@ def _load(op, context, path: str):
     tables = _tables(context)
     try:
         sections = load_into_tables(tables, path)
-    except (RuleError, SpeechError) as exc:
+    except (core.RuleError, core.SpeechError) as exc:
         op.report({"ERROR"}, f"{exc} — the tables were left as they were")
         return {"CANCELLED"}
     n = live.reapply(context, "preset") if tables.live else 0
@@ -290,9 +292,7 @@ class SPEECH_OT_compare_ab(bpy.types.Operator):
 
 def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     """Duplicate ``obj`` to its side (or refresh the existing copy) and re-animate its lines with rules off."""
-    from ..core import SpeechError as _SpeechError
-
-    name = speaking._fit(f"{obj.name} (no coarticulation)")
+    name = speaking.fit(f"{obj.name} (no coarticulation)")
     old = bpy.data.objects.get(name)
     if old is not None and old.get(live.AB_PROP):
         bpy.data.objects.remove(old)
@@ -313,7 +313,7 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
         if live.PROP_UTTERANCE not in action:
             continue
         new = action.copy()
-        new.name = speaking._fit(action.name.replace(f"Speech {obj.name}", f"Speech {copy.name}", 1))
+        new.name = speaking.fit(action.name.replace(f"Speech {obj.name}", f"Speech {copy.name}", 1))
         new[speaking.PROP_OBJECT] = copy.name
         new[speaking.PROP_SOUND] = ""
         new[speaking.PROP_MARKERS] = []
@@ -321,11 +321,11 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
         from . import blender_api as api
 
         api.place_nla_strip(key, new, start, speaking.TRACK_NAME,
-                            speaking._fit(f"{speaking.STRIP_PREFIX}{int(round(start))}: A/B"))
+                            speaking.fit(f"{speaking.STRIP_PREFIX}{int(round(start))}: A/B"))
         try:
             live.reanimate_action(copy, new, rule_tables.rulebook(context.scene),
                                   live.current_settings(context.scene, live.stored_settings(new), copy))
-        except _SpeechError as exc:
+        except core.SpeechError as exc:
             print(f"Expressive Speech: {exc}")
     return copy
 

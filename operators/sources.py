@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 import bpy
 
-from ..core import SpeechError
+from .. import core
 from . import blender_api as api
+from .lines import temp_audio_dir
 
 # the identifiers of the Speak panel's source selector (properties.SpeechSettings.source)
 BUNDLED, SYSTEM, RECORDING, TIMINGS = "ESPEAK", "SYSTEM", "RECORDING", "TIMINGS"
@@ -25,7 +26,7 @@ BLENDER_PLAYS = {".wav", ".flac", ".ogg", ".oga", ".opus", ".mp3", ".mp2", ".aif
                  ".aac", ".ac3", ".wma", ".mka", ".webm", ".mp4", ".mkv", ".mov"}
 
 
-class SourceError(SpeechError):
+class SourceError(core.SpeechError):
     """The chosen source is incomplete (no file, no such strip …)."""
 
 
@@ -57,9 +58,7 @@ def sound_file(sound: bpy.types.Sound) -> str:
     if packed is not None:
         data = packed.data
         ext = os.path.splitext(sound.filepath)[1].lower() or ".wav"
-        from .speaking import TEMP_AUDIO_DIR
-
-        folder = os.path.join(TEMP_AUDIO_DIR, "packed")
+        folder = os.path.join(temp_audio_dir(), "packed")
         path = os.path.join(folder, f"{hashlib.sha1(data).hexdigest()[:16]}{ext}")
         if not os.path.isfile(path) or os.path.getsize(path) != len(data):
             os.makedirs(folder, exist_ok=True)
@@ -146,29 +145,23 @@ def transcript(props, text: str, settings=None) -> str:
     timings = getattr(settings, "timings", None) if settings is not None else None
     if text.strip() or not timings:
         return text
-    from ..core import default_rules
-    from ..core.timings_io import read_timings, script_for
-
-    return script_for(read_timings(timings, default_rules().phoneset, settings.timings_fps), None).source
+    timed = core.read_timings(timings, core.default_rules().phoneset, settings.timings_fps)
+    return core.script_for(timed, None).source
 
 
 # ---------------------------------------------------------------- confidence
 
 def low_confidence(performance, threshold: float | None = None) -> list[tuple[str, float, float]]:
     """(word, onset s, confidence) of the aligned words below the threshold."""
-    from ..core.align import CONFIDENCE_THRESHOLD
-
-    limit = CONFIDENCE_THRESHOLD if threshold is None else threshold
+    limit = core.CONFIDENCE_THRESHOLD if threshold is None else threshold
     return [(w.text, w.start, w.confidence) for w in performance.utterance.words
             if w.confidence is not None and w.confidence < limit]
 
 
 def remember_confidence(settings_group, performance) -> None:
     """Mark the Last Line list's words with their alignment confidence (-1: not aligned)."""
-    from ..core.align import CONFIDENCE_THRESHOLD
-
     low = {w.index for w in performance.utterance.words
-           if w.confidence is not None and w.confidence < CONFIDENCE_THRESHOLD}
+           if w.confidence is not None and w.confidence < core.CONFIDENCE_THRESHOLD}
     for item, w in zip(settings_group.last_words, performance.utterance.words):
         if hasattr(item, "confidence"):
             item.confidence = -1.0 if w.confidence is None else float(w.confidence)
@@ -193,13 +186,12 @@ def system_voices() -> tuple[bool, str, list[tuple[str, str]]]:
     """(available, message, [(voice id, label)]) of the OS voices; asked once, never at register."""
     if "state" not in _system:
         try:
-            from ..core.speech.system import PREFIX, list_voices
-
-            voices = [(vid[len(PREFIX):], f"{name} ({', '.join(langs)})" if langs else name)
-                      for vid, name, langs in list_voices()]
+            prefix = core.SYSTEM_VOICE_PREFIX
+            voices = [(vid[len(prefix):], f"{name} ({', '.join(langs)})" if langs else name)
+                      for vid, name, langs in core.list_system_voices()]
             _system["state"] = (True, f"{len(voices)} system voices", voices) if voices else \
                 (False, "the system speech engine has no voices", [])
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             _system["state"] = (False, str(exc).split(";")[0], [])
         except Exception as exc:  # noqa: BLE001 — a broken engine must not break the panel
             _system["state"] = (False, f"the system speech engine failed ({type(exc).__name__}: {exc})", [])

@@ -7,7 +7,7 @@ import threading
 import bpy
 
 from ..props import preferences
-from ..core import Cancelled, SpeechError
+from .. import core
 from . import sources, speaking
 
 LONG_SCRIPT_WORDS = 300  # from here on Speak runs with a progress bar and can be cancelled with Esc
@@ -18,7 +18,7 @@ def _text_of(props, op) -> str:
         return op.text
     if props.use_text_block:
         if props.text_block is None:
-            raise SpeechError("'Use Text Datablock' is on but no Text datablock is chosen")
+            raise core.SpeechError("'Use Text Datablock' is on but no Text datablock is chosen")
         return props.text_block.as_string()
     return props.text
 
@@ -98,7 +98,7 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
             rig, meshes = _character(context)
             result = speaking.speak_on(context.scene, context.active_object, text, settings, options,
                                        window_manager=context.window_manager, rig=rig, meshes=meshes)
-        except (SpeechError, RuntimeError, OSError) as exc:
+        except (core.SpeechError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         return self._finish(context, props, result)
@@ -107,7 +107,7 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
         try:
             props, text, settings, options = self._prepare(context)
             rig, meshes = _character(context)
-        except SpeechError as exc:
+        except core.SpeechError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         if len(text.split()) < LONG_SCRIPT_WORDS or context.window is None:
@@ -158,17 +158,17 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
             return {"RUNNING_MODAL"}
         self._end_modal(context)
         error = state["error"]
-        if isinstance(error, Cancelled) or (state["cancel"] and error is None):
+        if isinstance(error, core.Cancelled) or (state["cancel"] and error is None):
             self.report({"WARNING"}, "Speak cancelled; nothing was changed")
             return {"CANCELLED"}
         if error is not None:
-            self.report({"ERROR"}, str(error) if isinstance(error, SpeechError) else f"Speak failed: {error}")
+            self.report({"ERROR"}, str(error) if isinstance(error, core.SpeechError) else f"Speak failed: {error}")
             return {"CANCELLED"}
         props, options, meshes = self._job
         try:
             result = speaking.write_performance(context.scene, context.active_object, state["result"], options,
                                                 context.window_manager, meshes)
-        except (SpeechError, RuntimeError, OSError) as exc:
+        except (core.SpeechError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         return self._finish(context, props, result)

@@ -9,30 +9,21 @@ from __future__ import annotations
 import hashlib
 import os
 import re
-import tempfile
 from dataclasses import dataclass, field
 
 import bpy
 
-from ..core import Performance, Settings, SpeechError, perform
-from ..core.animation import AnimationSettings
+from .. import core
 from . import blender_api as api
+from .lines import (MARKER_PREFIX, PROP_MARKER_FRAMES, PROP_MARKERS, PROP_OBJECT, PROP_SOUND, PROP_START,
+                    PROP_TEXT, STRIP_PREFIX, TRACK_NAME, TargetError, fit, forget_line, our_actions,
+                    shape_key_names, store, temp_audio_dir)
 
-STRIP_PREFIX = "Speech "
-TRACK_NAME = "Expressive Speech"
-MARKER_PREFIX = "♪ "
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from ..core import Performance, Settings
+
 LABEL_CHARS = 40
-# audio of lines spoken in an unsaved .blend (packed into it); not "expressive_speech": a folder of the
-# package's name in a temp dir on sys.path would shadow the package
-TEMP_AUDIO_DIR = os.path.join(tempfile.gettempdir(), "expressive-speech-audio")
-# custom properties on the actions we write (what Clear and re-Speak read back)
-PROP_OBJECT, PROP_SOUND, PROP_MARKERS, PROP_TEXT, PROP_START = (
-    "speech_object", "speech_sound_strip", "speech_markers", "speech_text", "speech_start")
-PROP_MARKER_FRAMES = "speech_marker_frames"
-
-
-class TargetError(SpeechError):
-    """No suitable face to speak on."""
 
 
 @dataclass
@@ -69,11 +60,6 @@ class SpeakResult:
         if self.missing:
             text += f"; missing shape keys: {', '.join(self.missing)}"
         return text
-
-
-def shape_key_names(obj: bpy.types.Object) -> list[str]:
-    key = getattr(obj.data, "shape_keys", None)
-    return [kb.name for kb in key.key_blocks[1:]] if key else []
 
 
 def check_target(obj: bpy.types.Object | None) -> bpy.types.Object:
@@ -127,12 +113,6 @@ def line_label(performance: Performance) -> str:
     return text if len(text) <= LABEL_CHARS else text[: LABEL_CHARS - 1].rstrip() + "…"
 
 
-def _fit(name: str, limit: int = 63) -> str:
-    """Blender names hold 63 bytes."""
-    data = name.encode("utf-8")
-    return name if len(data) <= limit else data[:limit].decode("utf-8", "ignore")
-
-
 def _audio_path(folder: str, obj: bpy.types.Object, performance: Performance) -> tuple[str, bool]:
     """Where this line's WAV goes, and whether it must be packed (unsaved .blend)."""
     utt = performance.utterance
@@ -143,7 +123,7 @@ def _audio_path(folder: str, obj: bpy.types.Object, performance: Performance) ->
         return os.path.join(os.path.abspath(folder), name), False
     if bpy.data.filepath:
         return os.path.join(bpy.path.abspath(folder), name), False
-    return os.path.join(TEMP_AUDIO_DIR, name), True
+    return os.path.join(temp_audio_dir(), name), True
 
 
 def _blend_relative(path: str, folder: str, pack: bool) -> str:
@@ -179,30 +159,6 @@ def _free_channel(scene: bpy.types.Scene, start: float, end: float, replacing: s
     return 1
 
 
-def our_actions(obj: bpy.types.Object) -> list[bpy.types.Action]:
-    """Our line actions on ``obj``'s shape keys: those its NLA strips play (so a renamed face keeps its
-    lines), and unplaced ones recorded under its name."""
-    key = getattr(obj.data, "shape_keys", None)
-    placed = set()
-    if key is not None and key.animation_data is not None:
-        placed = {s.action.name_full for t in key.animation_data.nla_tracks for s in t.strips if s.action}
-    return [a for a in bpy.data.actions if a.get(api.OWNER_PROP) and PROP_START in a
-            and (a.name_full in placed or (a.get(PROP_OBJECT) == obj.name and a.users == 0))]
-
-
-def forget_line(scene: bpy.types.Scene, action: bpy.types.Action) -> None:
-    """Remove the sound strip and markers that belong to one of our lines."""
-    sound = action.get(PROP_SOUND)
-    if sound:
-        api.remove_sound_strips(scene, [sound])
-    names = list(action.get(PROP_MARKERS, []))
-    frames = list(action.get(PROP_MARKER_FRAMES, [None] * len(names)))
-    for name, frame in zip(names, frames):  # by frame too: other lines' markers can have the same word
-        marker = next((m for m in scene.timeline_markers if m.name == name and frame in (None, m.frame)), None)
-        if marker is not None:
-            scene.timeline_markers.remove(marker)
-
-
 def speak_on(scene: bpy.types.Scene, obj: bpy.types.Object, text: str, settings: Settings, options: SpeakOptions,
              progress=None, window_manager=None, rig=None, meshes=None) -> SpeakResult:
     """Speak ``text`` on ``obj`` at ``options.start_frame``; raises SpeechError, writes nothing then.
@@ -219,12 +175,10 @@ def speak_on(scene: bpy.types.Scene, obj: bpy.types.Object, text: str, settings:
 def perform_with(text: str, settings: Settings, rules, progress=None, rig=None) -> Performance:
     """core.perform, with an explicit RigPreset when one is given."""
     if rig is None:
-        return perform(text, settings, rules, progress=progress)
-    from ..core import animate, speak
-
+        return core.perform(text, settings, rules, progress=progress)
     settings.animation.validate()
-    script, utterance = speak(text, settings, rules, progress)
-    return animate(script, utterance, settings, rules, rig)
+    script, utterance = core.speak(text, settings, rules, progress)
+    return core.animate(script, utterance, settings, rules, rig)
 
 
 def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance: Performance,
@@ -248,7 +202,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
     label = line_label(performance)
     start = float(options.start_frame)
     at = f"{int(round(start))}"
-    strip_name = _fit(f"{STRIP_PREFIX}{at}: {label}")
+    strip_name = fit(f"{STRIP_PREFIX}{at}: {label}")
     fps = performance.tracks.fps
     length = performance.utterance.duration * fps
 
@@ -268,7 +222,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
         api.remove_nla_strips(key, lambda s, a=action: s.action == a, remove_actions=False)
     character.remove_followers([a.get(character.PROP_LINE) for a in replaced if not a.get(character.PROP_FOLLOWS)])
 
-    action_name = _fit(f"Speech {obj.name} {at}: {label}")
+    action_name = fit(f"Speech {obj.name} {at}: {label}")
     own = set(shape_key_names(obj))
     result = api.write_shape_key_action(key, action_name, {k: v for k, v in channels.items() if k in own})
     action = result.action
@@ -280,9 +234,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
     action[PROP_TEXT] = performance.script.text
     action[PROP_START] = start
     action.use_fake_user = False
-    from . import live
-
-    live.store(action, performance)
+    store(action, performance)
     strip = api.place_nla_strip(key, action, start, TRACK_NAME, strip_name)
     for old in replaced:
         if old != action and old.users == 0:
@@ -291,7 +243,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
 
     sound = None
     if audio_path:
-        sound_name = _fit(f"{obj.name} {at}: {label}")
+        sound_name = fit(f"{obj.name} {at}: {label}")
         channel = _free_channel(scene, start, start + length, replacing_sounds | {sound_name})
         sound = api.add_sound_strip(scene, _blend_relative(audio_path, options.audio_folder, pack), channel,
                                     int(round(start)), sound_name, pack)
@@ -333,11 +285,9 @@ def resolve_rig(obj: bpy.types.Object | None) -> str:
     """The rig preset for the 'Auto' choice: the one with most of the object's shape keys (default facegen).
 
     Only exact names count: the keys are written under the preset's own names (no tolerant binding yet)."""
-    from ..core.rig import DEFAULT_RIG, rank_rigs
-
     names = shape_key_names(obj) if obj is not None and obj.type == "MESH" else []
-    best, score = DEFAULT_RIG, 0
-    for match in rank_rigs(names) if names else []:
+    best, score = core.DEFAULT_RIG, 0
+    for match in core.rank_rigs(names) if names else []:
         exact = sum(1 for key, found in match.mapped.items() if key == found)
         if exact > score:
             best, score = match.preset, exact
@@ -361,8 +311,8 @@ def core_settings(props, overrides: dict | None = None, obj: bpy.types.Object | 
     values.update(overrides or {})
     if values["rig"] in ("AUTO", "", None):
         values["rig"] = resolve_rig(obj)
-    return Settings.make(**values)
+    return core.Settings.make(**values)
 
 
-__all__ = ["AnimationSettings", "SpeakOptions", "SpeakResult", "TargetError", "core_settings", "find_target",
+__all__ = ["SpeakOptions", "SpeakResult", "TargetError", "core_settings", "find_target",
            "forget_line", "our_actions", "remember_line", "resolve_rig", "speak_on", "write_performance"]

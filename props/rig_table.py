@@ -15,8 +15,13 @@ import re
 
 import bpy
 
+from .. import core
+from . import hooks
 from .preferences import ADDON_PACKAGE
-from ..core.rig import ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigPreset, detect_rig, load_rig, rig_from_data
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from ..core import RigPreset
 
 _applying = False  # set while the table is filled, so its update callbacks do not re-animate per row
 
@@ -27,9 +32,7 @@ def _edited(self, context):
         return
     tables = getattr(context.scene, "expressive_speech_rules", None)
     if tables is None or tables.live:
-        from ..operators import live
-
-        live.reapply(context, source="rig")
+        hooks.reanimate(context, "rig")
 
 
 class RigEntry(bpy.types.PropertyGroup):
@@ -71,7 +74,7 @@ def fill(table: RigTable, rig: RigPreset, names: list[str] | None = None, enable
     _applying = True
     try:
         table.entries.clear()
-        for c, shape in enumerate(ABSTRACT_CHANNELS):
+        for c, shape in enumerate(core.ABSTRACT_CHANNELS):
             for k, key in enumerate(rig.keys):
                 w = float(rig.matrix[c, k])
                 if w != 0.0:
@@ -90,13 +93,13 @@ def preset_name_for(obj, choice: str) -> str:
     """A preset name for the rig enum's choice: 'AUTO' is the best tolerant match of the mesh's keys."""
     if choice in ("AUTO", "", None):
         names = shape_key_names(obj)
-        return detect_rig(names).preset if names else DEFAULT_RIG
+        return core.detect_rig(names).preset if names else core.DEFAULT_RIG
     return choice
 
 
 def init_from_preset(obj, preset: str) -> RigPreset:
     """Fill ``obj``'s table from a shipped preset name, 'AUTO', or a TOML path; raises RuleError."""
-    rig = load_rig(preset_name_for(obj, preset))
+    rig = core.load_rig(preset_name_for(obj, preset))
     fill(table_of(obj), rig, shape_key_names(obj))
     return rig
 
@@ -126,7 +129,7 @@ def rig_for(obj) -> RigPreset | None:
     for row in data["shapes"].values():  # two entries of one key may add up past the range
         for k, w in row.items():
             row[k] = max(-1.0, min(1.0, w))
-    return rig_from_data(data, f"mapping table of '{obj.name}'", f"table:{table.source or 'custom'}")
+    return core.rig_from_data(data, f"mapping table of '{obj.name}'", f"table:{table.source or 'custom'}")
 
 
 def status(obj) -> dict:
@@ -136,7 +139,7 @@ def status(obj) -> dict:
     mapped = {e.shape for e in table.entries if e.key}
     missing_keys = sorted({e.key for e in table.entries if e.key and e.key not in have})
     entries = [e for e in table.entries if e.key]
-    return {"unmapped": [s for s in ABSTRACT_CHANNELS if s not in mapped], "missing_keys": missing_keys,
+    return {"unmapped": [s for s in core.ABSTRACT_CHANNELS if s not in mapped], "missing_keys": missing_keys,
             "found": sum(1 for e in entries if e.key in have), "total": len(entries)}
 
 
@@ -196,7 +199,7 @@ def save_preset(table: RigTable, name: str, folder: str | None = None) -> str:
     data["name"] = name
     text = dumps(data)
     path = os.path.join(folder or user_presets_dir(), f"{stem}.toml")
-    rig_from_data(__import__("tomllib").loads(text), path, stem)  # what we write must load
+    core.rig_from_data(__import__("tomllib").loads(text), path, stem)  # what we write must load
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return path
@@ -204,14 +207,14 @@ def save_preset(table: RigTable, name: str, folder: str | None = None) -> str:
 
 def load_preset(obj, path: str) -> RigPreset:
     """Fill ``obj``'s table from a preset file (validated first: a broken file changes nothing)."""
-    rig = load_rig(path)
+    rig = core.load_rig(path)
     fill(table_of(obj), rig, shape_key_names(obj))
     return rig
 
 
 def preset_paths() -> list[tuple[str, str]]:
     """(label, path) of the shipped and the user rig presets."""
-    out = [(p.stem, str(p)) for p in sorted(RIGS_DIR.glob("*.toml"))]
+    out = [(p.stem, str(p)) for p in sorted(core.RIGS_DIR.glob("*.toml"))]
     try:
         folder = user_presets_dir()
         out += [(f"{f[:-5]} (user)", os.path.join(folder, f)) for f in sorted(os.listdir(folder))
@@ -221,7 +224,7 @@ def preset_paths() -> list[tuple[str, str]]:
     return out
 
 
-BLINK = BLINK_SIDES
+
 classes = (RigEntry, RigTable)
 
 
@@ -247,6 +250,6 @@ def loose_match(obj) -> tuple[str, int]:
     if names not in _hint_cache:
         if len(_hint_cache) > 64:
             _hint_cache.clear()
-        match = detect_rig(names)
+        match = core.detect_rig(names)
         _hint_cache[names] = (match.preset, match.score)
     return _hint_cache[names]

@@ -6,9 +6,17 @@ skipped) and re-animates the spoken lines from their stored timings — no new T
 
 import bpy
 
-from ..core.script import EMOTIONS
+from .. import core
+from . import hooks
 
-EMOTION_ITEMS = [(e, e.title(), f"the {e} emotion") for e in EMOTIONS]
+_emotion_items: list[tuple[str, str, str]] = []  # Blender needs the callback's strings kept alive
+
+
+def _emotions(self, context):
+    """The core's emotions, listed on first use (not at register)."""
+    if not _emotion_items:
+        _emotion_items.extend((e, e.title(), f"the {e} emotion") for e in core.EMOTIONS)
+    return _emotion_items
 
 _applying = False
 
@@ -18,9 +26,7 @@ def _changed(self, context):
     tables = context.scene.expressive_speech_rules
     validate(tables)
     if tables.live and not _applying:
-        from ..operators import live
-
-        live.reapply(context, source="rules")
+        hooks.reanimate(context, "rules")
 
 
 class SpeechRuleRow(bpy.types.PropertyGroup):
@@ -60,7 +66,7 @@ class SpeechEmotionRow(bpy.types.PropertyGroup):
 
 
 class SpeechConstraintRow(bpy.types.PropertyGroup):
-    emotion: bpy.props.EnumProperty(name="Emotion", items=EMOTION_ITEMS, update=_changed)
+    emotion: bpy.props.EnumProperty(name="Emotion", items=_emotions, update=_changed)
     phones: bpy.props.StringProperty(name="Phones", update=_changed,
                                      description="Phones (ids, aliases, @classes) during which these shapes apply")
     shapes: bpy.props.StringProperty(name="Shapes", update=_changed,
@@ -109,10 +115,8 @@ def constraint_rows(tables):
 
 def validate(tables) -> None:
     """Set each row's `error` ('' when fine)."""
-    from ..core import default_rules
-    from ..core import rulesets as rs
-
-    phoneset = default_rules().phoneset
+    rs = core.rulesets
+    phoneset = core.default_rules().phoneset
     names = set()
     for i, row in enumerate(tables.rules):
         error = rs.check_rule_row({f: getattr(row, f) for f in RULE_FIELDS}, phoneset, i)
@@ -139,7 +143,7 @@ def validate(tables) -> None:
 def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
     """Replace tables with the given core rule objects (None leaves that table alone)."""
     global _applying
-    from ..core import rulesets as rs
+    rs = core.rulesets
 
     _applying = True
     try:
@@ -173,24 +177,20 @@ def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
 
 def reset(tables) -> None:
     """The shipped tables (rules/*.toml)."""
-    from ..core import default_rules
-    from ..core import rulesets as rs
-
-    book = default_rules()
+    rs = core.rulesets
+    book = core.default_rules()
     fill(tables, book.coarticulation, rs.viseme_rows(book.visemes), book.expressions)
 
 
 def rulebook(scene):
     """The RuleBook the scene's tables describe (valid rows only), or the shipped one."""
-    from ..core import RuleBook, default_rules
-    from ..core import rulesets as rs
-
-    book = default_rules()
+    rs = core.rulesets
+    book = core.default_rules()
     tables = getattr(scene, "expressive_speech_rules", None)
     if tables is None or not tables.initialised:
         return book
     ps = book.phoneset
-    return RuleBook(ps, rs.visemes_from_rows(viseme_rows(tables), ps, book.visemes),
+    return core.RuleBook(ps, rs.visemes_from_rows(viseme_rows(tables), ps, book.visemes),
                     rs.rules_from_rows(rule_rows(tables), ps),
                     rs.expressions_from_rows(emotion_rows(tables), constraint_rows(tables), ps))
 

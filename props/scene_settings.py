@@ -1,29 +1,31 @@
 """The Speech sidebar's settings, stored per scene (`scene.expressive_speech`)."""
 
+from types import SimpleNamespace
+
 import bpy
 
-from ..core.animation import AnimationSettings
-from ..core.rig import available_rigs
+from .. import core
+from . import hooks
 
-_DEFAULTS = AnimationSettings()
+# the defaults of core.AnimationSettings (in s; the panel shows ms), kept here so that registering needs no
+# core import (the core's animation module loads numpy); tests/blender/test_registration.py checks they match
+_DEFAULTS = SimpleNamespace(strength=1.0, expression_strength=1.0, min_hold=0.04, anticipation=0.0, emotion_ramp=0.25)
 
 
 def _live(self, context):
     """An animator control changed: re-animate the spoken lines from their stored timings."""
     tables = getattr(context.scene, "expressive_speech_rules", None)
     if tables is not None and tables.live:
-        from ..operators import live
+        hooks.reanimate(context, "controls")
 
-        live.reapply(context, source="controls")
+
 _voice_cache: list[tuple[str, str, str]] = []
 
 
 def _voice_search(self, context, edit_text):
     """Search list for the voice field: eSpeak NG's voices, loaded on first use (not at register)."""
     if not _voice_cache:
-        from ..core.speech.espeak import list_voices
-
-        _voice_cache.extend(sorted(list_voices(), key=lambda v: v[1]))
+        _voice_cache.extend(sorted(core.list_espeak_voices(), key=lambda v: v[1]))
     needle = edit_text.lower()
     return [(lang, f"{name} ({lang})") for ident, name, lang in _voice_cache
             if needle in lang.lower() or needle in name.lower()]
@@ -37,7 +39,7 @@ def _rig_items(self, context):
     if not _rig_item_cache:
         _rig_item_cache.append((AUTO_RIG, "Auto", "The preset that maps the most of the face's shape keys"))
         _rig_item_cache.extend((name, name.replace("_", " ").title(), f"rig preset presets/rigs/{name}.toml")
-                               for name in available_rigs())
+                               for name in core.available_rigs())
     return _rig_item_cache
 
 
@@ -62,22 +64,16 @@ SOURCE_ITEMS = [
 
 
 def _system_voice_search(self, context, edit_text):
-    from ..operators import sources
-
-    return sources.system_voice_search(edit_text)
+    return hooks.system_voice_search(edit_text)
 
 
 def _audio_strip_search(self, context, edit_text):
-    from ..operators import sources
-
-    return sources.audio_strip_search(context.scene, edit_text)
+    return hooks.audio_strip_search(context.scene, edit_text)
 
 
 def system_voice_status() -> tuple[bool, str]:
     """(available, message) of the OS voices, for the panel; pyttsx3 is asked on first use only."""
-    from ..operators import sources
-
-    ok, message, _ = sources.system_voices()
+    ok, message, _ = hooks.system_voices()
     return ok, message
 
 
@@ -156,15 +152,11 @@ _rig_cache: dict[str, tuple[str, ...]] = {}
 def rig_match(obj, rig_name: str) -> tuple[int, int, list[str]]:
     """(mapped, wanted, missing names) of a rig preset's shape keys on ``obj`` — for the panel's count."""
     if rig_name in (AUTO_RIG, ""):
-        from ..operators.speaking import resolve_rig
-
-        rig_name = resolve_rig(obj)
+        rig_name = hooks.resolve_rig(obj)
     if rig_name not in _rig_cache:
-        from ..core import SpeechError, load_rig
-
         try:
-            _rig_cache[rig_name] = load_rig(rig_name).keys
-        except SpeechError:
+            _rig_cache[rig_name] = core.load_rig(rig_name).keys
+        except core.SpeechError:
             _rig_cache[rig_name] = ()
     wanted = _rig_cache[rig_name]
     key = getattr(getattr(obj, "data", None), "shape_keys", None)

@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-RUNS = 7
+RUNS = 15
 HEAVY = ("numpy", "soundfile", "phonemizer", "espeakng_loader", "pyttsx3")
 
 CHILD = f"""
@@ -40,12 +40,15 @@ def _package_parent() -> str:
 
 
 def main() -> None:
-    env = dict(os.environ, PYTHONPATH=_package_parent())
+    # bytecode cached (as in an installed add-on after its first start), in a folder of its own
+    env = dict(os.environ, PYTHONPATH=_package_parent(), PYTHONPYCACHEPREFIX=tempfile.mkdtemp(prefix="es-pyc-"))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     runs = []
-    for _ in range(RUNS):
+    for i in range(RUNS + 1):  # the first run writes the bytecode: not counted
         done = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True, timeout=300,
                               check=True)
-        runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        if i:
+            runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
     times = sorted(r["seconds"] * 1000 for r in runs)
     import bpy
 

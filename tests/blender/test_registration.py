@@ -104,3 +104,29 @@ def test_register_imports_no_speech_engine():
     lines = dict(line.split(" ", 1) for line in done.stdout.splitlines() if line.startswith(("HEAVY", "TOOK")))
     assert lines["HEAVY"] == "[]"
     assert float(lines["TOOK"]) < 1.0
+
+
+def test_values_spelled_out_for_a_light_register_match_the_core():
+    """props/ and operators/ spell out a few core values so that register() imports no core module."""
+    from expressive_speech import core
+    from expressive_speech.operators import morphs
+
+    defaults = core.AnimationSettings()
+    for name, value in vars(scene_settings._DEFAULTS).items():
+        assert getattr(defaults, name) == value, name
+    assert morphs.UPPER_GROUP == core.half_shapes.UPPER_GROUP
+
+
+def test_props_reach_the_operators_only_through_hooks():
+    """Registered, the seam is installed; unregistered, it is empty again (props alone do nothing)."""
+    from expressive_speech.operators import live
+    from expressive_speech.props import hooks
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    expressive_speech.register()
+    try:
+        assert hooks._installed["reanimate"] is live.reapply
+    finally:
+        expressive_speech.unregister()
+    assert hooks._installed == {}
+    assert hooks.system_voice_search("x") == [] and hooks.audio_strip_search(bpy.context.scene, "") == []

@@ -128,7 +128,7 @@ def _state():
 
 
 def _generated_wavs():
-    folder = speaking.TEMP_AUDIO_DIR
+    folder = speaking.temp_audio_dir()
     return {f for f in os.listdir(folder) if f.endswith(".wav")} if os.path.isdir(folder) else set()
 
 

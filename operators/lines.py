@@ -1,0 +1,95 @@
+"""A spoken line in the .blend: the names and custom properties of its action, strips and markers; finding,
+forgetting and storing it (what Clear, re-Speak and live re-animation read back)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict
+
+import bpy
+
+from .. import core
+from . import blender_api as api
+
+STRIP_PREFIX = "Speech "
+TRACK_NAME = "Expressive Speech"
+MARKER_PREFIX = "♪ "
+# custom properties on the actions we write (what Clear and re-Speak read back)
+PROP_OBJECT, PROP_SOUND, PROP_MARKERS, PROP_TEXT, PROP_START = (
+    "speech_object", "speech_sound_strip", "speech_markers", "speech_text", "speech_start")
+PROP_MARKER_FRAMES = "speech_marker_frames"
+# what live re-animation reads: the cached utterance, the tagged text and the core settings
+PROP_UTTERANCE, PROP_SOURCE, PROP_SETTINGS = "speech_utterance", "speech_source", "speech_settings"
+
+
+class TargetError(core.SpeechError):
+    """No suitable face to speak on."""
+
+
+def temp_audio_dir() -> str:
+    """Audio of lines spoken in an unsaved .blend (packed into it); not "expressive_speech": a folder of the
+    package's name in a temp dir on sys.path would shadow the package."""
+    import tempfile  # not at register: it pulls in shutil, bz2, lzma
+
+    return os.path.join(tempfile.gettempdir(), "expressive-speech-audio")
+
+
+def shape_key_names(obj: bpy.types.Object) -> list[str]:
+    key = getattr(obj.data, "shape_keys", None)
+    return [kb.name for kb in key.key_blocks[1:]] if key else []
+
+
+def fit(name: str, limit: int = 63) -> str:
+    """Blender names hold 63 bytes."""
+    data = name.encode("utf-8")
+    return name if len(data) <= limit else data[:limit].decode("utf-8", "ignore")
+
+
+def our_actions(obj: bpy.types.Object) -> list[bpy.types.Action]:
+    """Our line actions on ``obj``'s shape keys: those its NLA strips play (so a renamed face keeps its
+    lines), and unplaced ones recorded under its name."""
+    key = getattr(obj.data, "shape_keys", None)
+    placed = set()
+    if key is not None and key.animation_data is not None:
+        placed = {s.action.name_full for t in key.animation_data.nla_tracks for s in t.strips if s.action}
+    return [a for a in bpy.data.actions if a.get(api.OWNER_PROP) and PROP_START in a
+            and (a.name_full in placed or (a.get(PROP_OBJECT) == obj.name and a.users == 0))]
+
+
+def forget_line(scene: bpy.types.Scene, action: bpy.types.Action) -> None:
+    """Remove the sound strip and markers that belong to one of our lines."""
+    sound = action.get(PROP_SOUND)
+    if sound:
+        api.remove_sound_strips(scene, [sound])
+    names = list(action.get(PROP_MARKERS, []))
+    frames = list(action.get(PROP_MARKER_FRAMES, [None] * len(names)))
+    for name, frame in zip(names, frames):  # by frame too: other lines' markers can have the same word
+        marker = next((m for m in scene.timeline_markers if m.name == name and frame in (None, m.frame)), None)
+        if marker is not None:
+            scene.timeline_markers.remove(marker)
+
+
+def store(action: bpy.types.Action, performance) -> None:
+    """Keep what re-animation needs on the action (saved with the .blend)."""
+    import json
+
+    action[PROP_UTTERANCE] = core.dump_utterance(performance.utterance)
+    action[PROP_SOURCE] = performance.script.source
+    s = performance.settings
+    action[PROP_SETTINGS] = json.dumps({"voice": s.voice, "rate": s.rate, "pitch": s.pitch, "backend": s.backend,
+                                        "rig": s.rig, "coarticulation": s.coarticulation,
+                                        "disabled_rules": list(s.disabled_rules),
+                                        "animation": asdict(s.animation)})
+
+
+def stored_settings(action: bpy.types.Action) -> core.Settings:
+    import json
+
+    try:
+        data = json.loads(action[PROP_SETTINGS])
+        anim = core.AnimationSettings(**data.pop("animation"))
+        data["disabled_rules"] = tuple(data.get("disabled_rules", ()))
+        return core.Settings(**data, animation=anim)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise core.SpeechError(f"line '{action.name}' has no readable stored settings ({exc}); "
+                               "speak it again") from None
