@@ -1,4 +1,4 @@
-"""Real-bpy tests of operators/blender_api.py on whichever Blender the venv has (4.5 LTS, 5.2 LTS)."""
+"""Real-bpy tests of operators/blender_api/ on whichever Blender the venv has (4.5 LTS, 5.2 LTS)."""
 
 import warnings
 
