@@ -18,13 +18,13 @@ CHILD = f"""
 import json, sys, time
 import bpy
 before = set(sys.modules)
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 import expressive_speech
 expressive_speech.register()
-took = time.perf_counter() - t0
+took, cpu = time.perf_counter() - t0, time.process_time() - c0
 ours = sorted(m for m in set(sys.modules) - before
               if m.split(".")[0] in {HEAVY!r} or m.startswith("expressive_speech.core."))
-print(json.dumps({{"seconds": took, "numpy_by_bpy": "numpy" in before,
+print(json.dumps({{"seconds": took, "cpu": cpu, "numpy_by_bpy": "numpy" in before,
                   "heavy": sorted({{m if m.startswith("expressive_speech") else m.split(".")[0] for m in ours}})}}))
 expressive_speech.unregister()
 """
@@ -50,10 +50,13 @@ def main() -> None:
         if i:
             runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
     times = sorted(r["seconds"] * 1000 for r in runs)
+    cpu = sorted(r["cpu"] * 1000 for r in runs)
     import bpy
 
-    print(f"Blender {bpy.app.version_string}: import + register() median {statistics.median(times):.1f} ms "
-          f"(min {times[0]:.1f}, max {times[-1]:.1f}, {RUNS} runs; target < 30 ms)")
+    # CPU time too: on a shared machine the wall clock also counts the time other processes held the cores
+    print(f"Blender {bpy.app.version_string}: import + register() median {statistics.median(times):.1f} ms wall "
+          f"(min {times[0]:.1f}), {statistics.median(cpu):.1f} ms CPU (min {cpu[0]:.1f}), {RUNS} runs; "
+          "target < 30 ms")
     print(f"numpy already loaded by bpy: {runs[0]['numpy_by_bpy']}; "
           f"heavy modules register() loaded: {runs[0]['heavy'] or 'none'}")
 
