@@ -74,6 +74,15 @@ def align_recording(script: Script, phoneset: PhoneSet, samples: np.ndarray, sam
         raise AudioError("the audio holds invalid samples (NaN or infinity)")
     if not language or language.startswith("system:"):
         language = REFERENCE_VOICE
+    from .. import sphinx
+
+    if sphinx.handles(language):  # English: PocketSphinx's model of human speech first (None: no path found)
+        from ..sphinx_align import align_english
+
+        utt = align_english(samples, sample_rate, script, phoneset, backend=backend, voice=voice,
+                            threshold=0.25 if threshold is None else threshold)
+        if utt is not None:
+            return utt
     return align_transcript(samples, sample_rate, script, phoneset, backend=backend, voice=voice,
                             threshold=CONFIDENCE_THRESHOLD if threshold is None else threshold,
                             reference_voice=language)

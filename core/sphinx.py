@@ -1,0 +1,238 @@
+"""English first pass: PocketSphinx 5 forced alignment (its bundled US-English model and CMUdict) → timed phones."""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import threading
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .errors import BackendError
+from .phonemes import PhoneSet
+from .script import Script
+
+RATE = 16000
+FRAME = 0.01            # s: PocketSphinx's frame step
+SPHINX_PHONES = frozenset("aa ae ah ao aw ay b ch d dh eh er ey f g hh ih iy jh k l m n ng ow oy p r s sh t th "
+                          "uh uw v w y z zh".split())
+# our phone ids PocketSphinx's model lacks → the nearest of its own (by mouth and sound); "q" is dropped
+NEAREST = {"ax": "ah", "ix": "ih", "dx": "t", "x": "hh", "yy": "uw", "oe": "er", "oeh": "er", "uu": "uw",
+           "ny": "n", "ly": "l", "bh": "b", "hy": "hh", "ky": "k", "rr": "r", "rh": "r"}
+SEED = "expressive_speech_seed"  # the one word of the dictionary file the decoder starts from
+_TOKEN = re.compile(r"[a-z0-9]+(?:'[a-z0-9]+)*'?")
+_lock = threading.RLock()
+_state: dict[str, object] = {}
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A timed unit of the first pass: a phone id ('sil' between words) and the script word it belongs to."""
+
+    phone: str
+    start: float
+    end: float
+    word: int | None
+
+
+def available() -> bool:
+    """True when PocketSphinx and its bundled English model can be imported."""
+    try:
+        import pocketsphinx  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def handles(language: str | None) -> bool:
+    """English recordings (``en``, ``en-us``, ``en-gb`` …) go through PocketSphinx when it is installed."""
+    lang = (language or "en-us").lower()
+    return (lang == "en" or lang.startswith("en-") or lang.startswith("en_")) and available()
+
+
+def _model_dir() -> str:
+    import pocketsphinx
+
+    return pocketsphinx.get_model_path("en-us")
+
+
+def lexicon() -> dict[str, list[tuple[str, ...]]]:
+    """CMUdict as PocketSphinx ships it: word → its pronunciations (lowercase ARPAbet), first the main one."""
+    with _lock:
+        lex = _state.get("lexicon")
+        if lex is None:
+            lex = {}
+            path = os.path.join(_model_dir(), "cmudict-en-us.dict")
+            with open(path, encoding="utf-8") as f:
+                for line in f:
+                    head, _, phones = line.partition(" ")
+                    word = head.split("(", 1)[0]
+                    lex.setdefault(word, []).append(tuple(phones.lower().split()))
+            _state["lexicon"] = lex
+        return lex
+
+
+def tokens(script: Script) -> list[tuple[str, int]]:
+    """The dictionary tokens of the script's words: (token, word index); "test-run" is two tokens of one word."""
+    out = []
+    for i, w in enumerate(script.words):
+        text = w.text.lower().replace("\u2019", "'").replace("\u2018", "'")
+        for tok in _TOKEN.findall(text):
+            out.append((tok.rstrip("'") if tok.endswith("'") and tok[:-1] + "'" not in lexicon() else tok, i))
+    return out
+
+
+def espeak_pronunciation(token: str, phoneset: PhoneSet) -> tuple[str, ...]:
+    """A word CMUdict lacks, pronounced by eSpeak NG (en-us) and mapped to PocketSphinx's phones."""
+    from .speech.silent import phonemize_words
+
+    units = phonemize_words([token], "en-us")[0]
+    out: list[str] = []
+    for unit in units:
+        parts, _, _ = phoneset.split_ipa(unit)
+        for phone, _ in parts:
+            phone = NEAREST.get(phone, phone)
+            if phone in SPHINX_PHONES:
+                out.append(phone)
+    return tuple(out)
+
+
+def pronunciations(token: str, phoneset: PhoneSet) -> list[tuple[str, ...]]:
+    """CMUdict's pronunciations of ``token``, else eSpeak's (empty when neither can say it)."""
+    prons = lexicon().get(token)
+    if prons:
+        return prons
+    pron = espeak_pronunciation(token, phoneset)
+    return [pron] if pron else []
+
+
+def _decoder():
+    """One PocketSphinx decoder per process: its model, no language model, words added as transcripts need them."""
+    dec = _state.get("decoder")
+    if dec is None:
+        from pocketsphinx import Decoder
+
+        fd, seed = tempfile.mkstemp(suffix=".dict", prefix="expressive-speech-")
+        with os.fdopen(fd, "w") as f:   # the decoder wants a dictionary file to start from
+            f.write(f"{SEED} AH\n")
+        try:
+            dec = Decoder(hmm=os.path.join(_model_dir(), "en-us"), dict=seed, lm=None, samprate=RATE,
+                          bestpath=False, loglevel="FATAL")
+        except RuntimeError as exc:
+            raise BackendError(f"PocketSphinx could not load its English model: {exc}") from None
+        finally:
+            os.unlink(seed)
+        _state["decoder"] = dec
+        _state["words"] = {}
+    return dec
+
+
+def _register(dec, token: str, prons: Sequence[tuple[str, ...]]) -> str:
+    """The decoder's name for ``token`` with these pronunciations (alternates as ``name(2)`` …)."""
+    known: dict = _state["words"]  # type: ignore[assignment]
+    key = tuple(prons)
+    name = known.get((token, key))
+    if name is None:
+        safe = token if re.fullmatch(r"[a-z0-9']+", token) else "w"
+        name = safe if safe not in {n for n in known.values()} else f"{safe}_{len(known)}"
+        for k, pron in enumerate(prons):
+            dec.add_word(name if k == 0 else f"{name}({k + 1})", " ".join(p.upper() for p in pron),
+                         k == len(prons) - 1)
+        known[(token, key)] = name
+    return name
+
+
+def pcm16(samples: np.ndarray, sample_rate: int) -> bytes:
+    """Mono float samples at any rate → 16 kHz 16-bit PCM bytes for the decoder."""
+    from .align import resample
+
+    x = np.asarray(samples, np.float32)
+    if sample_rate != RATE:
+        x = resample(x, sample_rate, RATE)
+    return (np.clip(x, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
+
+
+def _run(dec, data: bytes) -> None:
+    dec.start_utt()
+    dec.process_raw(data, full_utt=True)
+    dec.end_utt()
+
+
+def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: PhoneSet,
+               variants: dict[str, list[tuple[str, ...]]] | None = None
+               ) -> tuple[list[Segment], dict[int, float]] | None:
+    """PocketSphinx's forced alignment of the script's words: contiguous segments over the whole audio and each
+    aligned word's acoustic score per frame (log base 1.0001). None when the decoder finds no path.
+
+    ``variants``: pronunciations to offer for a token instead of the dictionary's."""
+    toks = tokens(script)
+    if not toks:
+        return None
+    data = pcm16(samples, sample_rate)
+    duration = len(data) / 2 / RATE
+    with _lock:
+        dec = _decoder()
+        names = []
+        kept = []
+        for tok, w in toks:
+            prons = (variants or {}).get(tok) or pronunciations(tok, phoneset)
+            if prons:
+                names.append(_register(dec, tok, prons))
+                kept.append(w)
+        if not names:
+            return None
+        try:
+            dec.set_align_text(" ".join(names))
+            _run(dec, data)
+            dec.set_alignment()
+            _run(dec, data)
+            alignment = dec.get_alignment()
+        except RuntimeError:
+            return None
+        if alignment is None:
+            return None
+        segs: list[Segment] = []
+        scores: dict[int, list[float]] = {}
+        k = 0
+        for entry in alignment:
+            name = re.sub(r"\(\d+\)$", "", entry.name)
+            filler = name.startswith("<") or name.startswith("[") or name.startswith("+")
+            word = None if filler or k >= len(kept) else kept[k]
+            if word is not None:
+                s = scores.setdefault(word, [0.0, 0.0])
+                s[0] += entry.score
+                s[1] += entry.duration
+                k += 1
+            for ph in entry:
+                lab = "sil" if word is None else ph.name.lower()
+                segs.append(Segment(lab, ph.start * FRAME, (ph.start + ph.duration) * FRAME, word))
+        if k != len(kept):
+            return None
+    return _contiguous(segs, duration), {w: s / max(n, 1.0) for w, (s, n) in scores.items()}
+
+
+def _contiguous(segs: list[Segment], duration: float) -> list[Segment]:
+    """Gaps become silence, neighbouring silences merge, the last segment reaches the end of the audio."""
+    out: list[Segment] = []
+    cursor = 0.0
+    for s in segs:
+        start = max(s.start, cursor)
+        if start > cursor + 1e-9:
+            out.append(Segment("sil", cursor, start, None))
+        end = min(max(s.end, start), duration)
+        if end <= start:
+            continue
+        if s.phone == "sil" and out and out[-1].phone == "sil":
+            out[-1] = Segment("sil", out[-1].start, end, None)
+        else:
+            out.append(Segment(s.phone, start, end, s.word if s.phone != "sil" else None))
+        cursor = end
+    if cursor < duration - 1e-9:
+        if out and out[-1].phone == "sil":
+            out[-1] = Segment("sil", out[-1].start, duration, None)
+        else:
+            out.append(Segment("sil", cursor, duration, None))
+    return out
