@@ -1,0 +1,43 @@
+"""Targets on real human speech (TIMIT sample, ../shared/human-dev): tuning speakers and held-out check speakers.
+
+Floors are what the aligner reaches, with a little margin; issue 11's targets are noted beside them."""
+
+import pytest
+
+from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
+
+# (tune floor, check floor) — issue 11 target in the comment
+ONSET_MEDIAN_MS = (15.5, 15.0)     # target ≤ 12 ms
+ONSET_P90_MS = (67.0, 52.0)        # target ≤ 40 ms
+WITHIN_20MS = (0.68, 0.71)         # target ≥ 85 % of phone boundaries
+VISEME = (0.74, 0.75)              # target ≥ 85 % of 30 fps frames
+
+
+@pytest.fixture(scope="module")
+def report():
+    if not (DATA / "MANIFEST.tsv").exists():
+        pytest.skip(f"the human-speech set is not at {DATA} (its licence keeps it out of the repository)")
+    rep = run("all")
+    print(format_report(rep))
+    return rep
+
+
+def test_the_groups_are_fixed_and_apart():
+    assert len(TUNE_SPEAKERS) == 6 and len(CHECK_SPEAKERS) == 2
+    assert not set(TUNE_SPEAKERS) & set(CHECK_SPEAKERS)
+
+
+@pytest.mark.parametrize("k, group", [(0, "tune"), (1, "check")])
+def test_human_speech_meets_the_floors(report, k, group):
+    r = report[group]
+    assert r["onset_median_ms"] <= ONSET_MEDIAN_MS[k], r
+    assert r["onset_p90_ms"] <= ONSET_P90_MS[k], r
+    assert r["boundary_within20"] >= WITHIN_20MS[k], r
+    assert r["viseme_agreement"] >= VISEME[k], r
+
+
+@pytest.mark.parametrize("group", ["tune", "check"])
+def test_far_better_than_spreading_the_words_evenly(report, group):
+    ours, naive = report[group], report[f"{group}-naive"]
+    assert ours["onset_median_ms"] < naive["onset_median_ms"] / 3
+    assert ours["viseme_agreement"] > naive["viseme_agreement"] + 0.2
