@@ -17,6 +17,12 @@ from .script import Script
 
 RATE = 16000
 FRAME = 0.01            # s: PocketSphinx's frame step
+# s of quiet added before and after the audio: a recording that starts with its first word (or a breath) still
+# gets the leading silence the model expects, so the first word is not stretched back to the file's start
+PAD = 0.3
+# s added to every boundary: a frame's analysis window is centred 12.5 ms past its start; on the tuning speakers
+# PocketSphinx's boundaries came out 7.5 ms early (median) against hand labels
+OFFSET = 0.0075
 SPHINX_PHONES = frozenset("aa ae ah ao aw ay b ch d dh eh er ey f g hh ih iy jh k l m n ng ow oy p r s sh t th "
                           "uh uw v w y z zh".split())
 # our phone ids PocketSphinx's model lacks → the nearest of its own (by mouth and sound); "q" is dropped
@@ -145,13 +151,22 @@ def _register(dec, token: str, prons: Sequence[tuple[str, ...]]) -> str:
     return name
 
 
-def pcm16(samples: np.ndarray, sample_rate: int) -> bytes:
-    """Mono float samples at any rate → 16 kHz 16-bit PCM bytes for the decoder."""
+def pcm16(samples: np.ndarray, sample_rate: int, pad: float = 0.0) -> bytes:
+    """Mono float samples at any rate → 16 kHz 16-bit PCM bytes for the decoder, ``pad`` s of quiet each side
+    (noise at the level of the recording's quietest frames)."""
     from .align import resample
 
     x = np.asarray(samples, np.float32)
     if sample_rate != RATE:
         x = resample(x, sample_rate, RATE)
+    if pad > 0 and x.size:
+        hop = 160
+        n = x.size // hop
+        rms = np.sqrt(np.mean(x[:n * hop].reshape(n, hop).astype(np.float64) ** 2, axis=1)) if n else np.ones(1)
+        level = max(float(np.percentile(rms, 5)), 1e-4)
+        k = int(round(pad * RATE))
+        rng = np.random.default_rng(0)
+        x = np.concatenate([rng.normal(0.0, level, k), x, rng.normal(0.0, level, k)]).astype(np.float32)
     return (np.clip(x, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
 
 
@@ -171,8 +186,8 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
     toks = tokens(script)
     if not toks:
         return None
-    data = pcm16(samples, sample_rate)
-    duration = len(data) / 2 / RATE
+    data = pcm16(samples, sample_rate, PAD)
+    duration = len(data) / 2 / RATE - 2 * PAD
     with _lock:
         dec = _decoder()
         names = []
@@ -208,7 +223,8 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
                 k += 1
             for ph in entry:
                 lab = "sil" if word is None else ph.name.lower()
-                segs.append(Segment(lab, ph.start * FRAME, (ph.start + ph.duration) * FRAME, word))
+                a, b = ph.start * FRAME - PAD + OFFSET, (ph.start + ph.duration) * FRAME - PAD + OFFSET
+                segs.append(Segment(lab, min(max(a, 0.0), duration), min(max(b, 0.0), duration), word))
         if k != len(kept):
             return None
     return _contiguous(segs, duration), {w: s / max(n, 1.0) for w, (s, n) in scores.items()}
