@@ -187,7 +187,7 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
     if not toks:
         return None
     data = pcm16(samples, sample_rate, PAD)
-    duration = len(data) / 2 / RATE - 2 * PAD
+    duration = np.asarray(samples).size / sample_rate
     with _lock:
         dec = _decoder()
         names = []

@@ -101,7 +101,9 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
             start, ipa = last.start, last.ipa
         phones.append(Phone(phone, ipa, start, end, word, stress))
 
-    symbols = _unmerge(symbols, sample_rate)
+    from .ownership import own_words
+
+    symbols = own_words(script, _unmerge(symbols, sample_rate))
     cursor = 0.0
     engine_char, engine_word, begun = None, 0, set()
     for sym in symbols:

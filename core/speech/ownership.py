@@ -1,0 +1,33 @@
+"""Which word an engine's phoneme belongs to: a word the engine reported inside the word before gets its phones."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from ..script import Script
+
+
+def own_words(script: Script, symbols: Sequence) -> list:
+    """``symbols`` (TimedSymbol: ipa, start, end, char) with their ``char`` moved where eSpeak reported a word a
+    few characters early, inside the word before ("too much": ``much`` at a character of ``too``). A spoken
+    word that no engine word starts in takes the last engine word of the word before, when that word got two
+    or more engine words; every spoken word then has phones of its own and a duration."""
+    out = list(symbols)
+    groups: dict[int, list[int]] = {}   # script word → the distinct engine chars reported in it, in order
+    for sym in out:
+        if sym.ipa:
+            chars = groups.setdefault(script.word_at(sym.char), [])
+            if sym.char not in chars:
+                chars.append(sym.char)
+    moved: dict[int, int] = {}
+    for w in range(1, len(script.words)):
+        word = script.words[w]
+        if w in groups or not any(ch.isalnum() for ch in word.text):
+            continue
+        prev = groups.get(w - 1, [])
+        if len(prev) >= 2 and prev[-1] > script.words[w - 1].start:
+            moved[prev.pop()] = word.start
+            groups[w] = [word.start]
+    if not moved:
+        return out
+    return [type(s)(s.ipa, s.start, s.end, moved.get(s.char, s.char)) if s.ipa else s for s in out]

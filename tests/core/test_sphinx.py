@@ -1,0 +1,80 @@
+"""The English first pass (PocketSphinx 5, bundled model and CMUdict) and the word-ownership repair."""
+
+import numpy as np
+import pytest
+
+from expressive_speech.core import RuleBook, Settings, speak
+from expressive_speech.core.phonemes import load_phoneset
+from expressive_speech.core.script import parse
+from expressive_speech.core.speech import synthesize
+from expressive_speech.core.speech.recording import align_recording
+
+sphinx = pytest.importorskip("expressive_speech.core.sphinx")
+needs_sphinx = pytest.mark.skipif(not sphinx.available(), reason="pocketsphinx is not installed")
+LINE = "Please call Stella, and ask her to bring these things with her from the store."
+
+
+@pytest.fixture(scope="module")
+def take():
+    _, utt = speak(LINE, Settings(voice="en-us", rate=165), RuleBook.load())
+    return utt
+
+
+def test_every_word_of_a_spoken_line_gets_its_own_phones_and_a_duration():
+    """eSpeak reports "much" at a character of "too": its phones went to "too" and "much" had no duration."""
+    utt = synthesize(parse("I ate too much garlic at the party."), load_phoneset())
+    for w in utt.words:
+        assert w.end > w.start, w
+    assert [p.phone for p in utt.phones if p.word == 3] == ["m", "ah", "ch"]
+    assert [p.phone for p in utt.phones if p.word == 2] == ["t", "uw"]
+
+
+def test_languages_that_go_through_pocketsphinx():
+    if not sphinx.available():
+        pytest.skip("pocketsphinx is not installed")
+    assert sphinx.handles("en-us") and sphinx.handles("en-gb") and sphinx.handles(None)
+    assert not sphinx.handles("fr") and not sphinx.handles("de")
+
+
+@needs_sphinx
+def test_tokens_and_pronunciations():
+    script = parse("Don't test-run it, O'Brien; zorblaxian 42!")
+    toks = sphinx.tokens(script)
+    assert [t for t, _ in toks][:4] == ["don't", "test", "run", "it"]
+    assert [w for _, w in toks][:4] == [0, 1, 1, 2]
+    ps = load_phoneset()
+    assert ("d", "ow", "n", "t") in sphinx.pronunciations("don't", ps)
+    for word in ("zorblaxian", "42"):   # not in CMUdict: eSpeak's phonemes, mapped to PocketSphinx's phones
+        pron = sphinx.pronunciations(word, ps)[0]
+        assert len(pron) >= 4 and set(pron) <= sphinx.SPHINX_PHONES, pron
+
+
+@needs_sphinx
+def test_an_english_recording_is_aligned_by_pocketsphinx(take):
+    script = parse(LINE)
+    segs, scores = sphinx.first_pass(take.samples, take.sample_rate, script, load_phoneset())
+    assert segs[0].start == 0.0 and segs[-1].end == pytest.approx(take.duration, abs=1e-6)
+    assert all(a.end == pytest.approx(b.start) for a, b in zip(segs, segs[1:]))
+    assert sorted(scores) == list(range(len(script.words)))
+    utt = align_recording(script, load_phoneset(), take.samples, take.sample_rate, language="en-us")
+    assert [w.text for w in utt.words] == [w.text for w in take.words]
+    err = np.array([abs(a.start - b.start) for a, b in zip(utt.words, take.words)])
+    assert np.median(err) < 0.03 and err.max() < 0.12, err
+    for w in utt.words:
+        assert w.end > w.start and any(p.word == w.index for p in utt.phones), w
+        assert 0.0 <= w.confidence <= 1.0
+
+
+@needs_sphinx
+def test_a_breath_before_the_first_word_does_not_pull_it_early(take):
+    rng = np.random.default_rng(3)
+    sr = take.sample_rate
+    quiet = rng.normal(0, 3e-4, int(0.6 * sr))
+    breath = rng.normal(0, 1.0, int(0.35 * sr))
+    breath = np.convolve(breath, np.ones(8) / 8, "same") * np.hanning(breath.size) * 0.02   # a soft inhale
+    lead = np.concatenate([quiet[: int(0.3 * sr)], breath, quiet[: int(0.25 * sr)]])
+    x = np.concatenate([lead, take.samples]).astype(np.float32)
+    utt = align_recording(parse(LINE), load_phoneset(), x, sr, language="en-us")
+    truth = lead.size / sr + take.words[0].start
+    assert abs(utt.words[0].start - truth) < 0.05, (utt.words[0], truth)
+    assert abs(utt.words[1].start - (lead.size / sr + take.words[1].start)) < 0.05
