@@ -100,6 +100,12 @@ WHEELS: list[tuple[str, str, tuple[str, ...] | None]] = [
     ("soundfile", "0.14.0", None),
     ("cffi", "2.1.1", None),
     ("pycparser", "3.12", None),
+    # English forced alignment of recordings: PocketSphinx with its US-English
+    # acoustic model and CMUdict inside the wheel (~29 MB each); it requires
+    # sounddevice (live audio only; the aligner never imports it), bundled to
+    # satisfy the requirement check
+    ("pocketsphinx", "5.1.1", None),
+    ("sounddevice", "0.5.6", None),
     # the OS voice
     ("pyttsx3", "2.99", None),
     ("comtypes", "1.4.17", ("windows-x64",)),
