@@ -12,6 +12,9 @@ from .sphinx import Segment, first_pass
 # a word's acoustic score per frame (PocketSphinx log base 1.0001) this far below the line's median is listed
 # as likely off; confidence 1 at the median, 0 this far below it
 CONF_SPAN = 4000.0
+# s: longer recordings keep the eSpeak-reference aligner (chunked, measured at ≥ 50× real time and < 1 GB for an
+# hour); PocketSphinx aligns a file in one piece, not yet measured beyond a few minutes
+MAX_SECONDS = 120.0
 
 
 def _ipa_of(phoneset: PhoneSet) -> dict[str, str]:
@@ -36,7 +39,8 @@ def _confidence(script: Script, scores: dict[int, float]) -> list[float]:
 def align_english(samples: np.ndarray, sample_rate: int, script: Script, phoneset: PhoneSet, *,
                   backend: str = "recording", voice: str = "", threshold: float = 0.25):
     """Mono audio + transcript → Utterance (phones with word indices, words with confidence); None when
-    PocketSphinx finds no alignment (the caller then uses the eSpeak-reference aligner)."""
+    PocketSphinx finds no alignment or the file is longer than MAX_SECONDS (the caller then uses the
+    eSpeak-reference aligner)."""
     from .speech import Phone, Utterance, word_timings
 
     samples = np.asarray(samples, dtype=np.float32)
@@ -45,6 +49,8 @@ def align_english(samples: np.ndarray, sample_rate: int, script: Script, phonese
         raise AudioError(f"the audio is {1000 * duration:.0f} ms long: too short to hold speech to align")
     if not any(ch.isalnum() for ch in script.text):
         raise SpeechError(f"the transcript {script.text!r} has no words to align (only punctuation or spaces)")
+    if duration > MAX_SECONDS:
+        return None
     result = first_pass(samples, sample_rate, script, phoneset)
     if result is None:
         return None

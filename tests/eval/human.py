@@ -161,14 +161,17 @@ def frame_classes(phones: list[tuple[str, float, float]], duration: float) -> li
 
 def score(gold_w, gold_p, pred_w, pred_p, duration: float) -> dict:
     """Raw figures of one utterance: onset errors (s), boundary errors (s), viseme frames agreeing / total."""
-    onsets = [pred_w[j][1] - gold_w[i][0] for i, j in match_words([w[2] for w in gold_w], [w[0] for w in pred_w])]
+    pairs = match_words([w[2] for w in gold_w], [w[0] for w in pred_w])
+    onsets = [pred_w[j][1] - gold_w[i][0] for i, j in pairs]
+    first = [pred_w[j][1] - gold_w[i][0] for i, j in pairs if i == 0]
+    zero = sum(1 for w in pred_w if _key(w[0]) and w[2] <= w[1])
     g = [p for p in gold_p if p[0] != "sil"]
     q = [p for p in pred_p if p[0] != "sil"]
     bounds = [q[j][1] - g[i][1] for i, j in align_labels([p[0] for p in g], [p[0] for p in q])]
     gf, pf = frame_classes(gold_p, duration), frame_classes(pred_p, duration)
     agree = sum(a == b for a, b in zip(gf, pf))
     return {"onsets": onsets, "bounds": bounds, "frames": len(gf), "agree": agree, "words": len(gold_w),
-            "matched": len(onsets)}
+            "matched": len(onsets), "first": first, "zero": zero}
 
 
 def naive(gold_w, pred_w, pred_p) -> tuple[list, list]:
@@ -205,7 +208,9 @@ def _summary(rows: list[dict]) -> dict:
             "onset_median_ms": float(np.median(on)), "onset_p90_ms": float(np.percentile(on, 90)),
             "boundary_median_ms": float(np.median(bd)), "boundary_p90_ms": float(np.percentile(bd, 90)),
             "boundary_within20": float(np.mean(bd <= NEAR * 1000)),
-            "viseme_agreement": sum(r["agree"] for r in rows) / max(sum(r["frames"] for r in rows), 1)}
+            "viseme_agreement": sum(r["agree"] for r in rows) / max(sum(r["frames"] for r in rows), 1),
+            "first_words_off_100ms": int(sum(abs(e) > 0.1 for r in rows for e in r["first"])),
+            "zero_length_words": int(sum(r["zero"] for r in rows))}
 
 
 def run(group: str = "all", only: str | None = None, progress: bool = False) -> dict[str, dict]:
@@ -247,11 +252,12 @@ def run(group: str = "all", only: str | None = None, progress: bool = False) -> 
 
 def format_report(report: dict[str, dict]) -> str:
     lines = [f"{'group':12} {'utt':>4} {'words':>5} {'onset med':>9} {'p90':>7} {'bound med':>9} {'p90':>7} "
-             f"{'<=20ms':>6} {'viseme':>7}"]
+             f"{'<=20ms':>6} {'viseme':>7} {'1st>100ms':>9} {'zero':>4}"]
     for name, r in report.items():
         lines.append(f"{name:12} {r['utterances']:4d} {r['words']:5d} {r['onset_median_ms']:7.1f}ms "
                      f"{r['onset_p90_ms']:5.1f}ms {r['boundary_median_ms']:7.1f}ms {r['boundary_p90_ms']:5.1f}ms "
-                     f"{100 * r['boundary_within20']:5.1f}% {100 * r['viseme_agreement']:6.1f}%")
+                     f"{100 * r['boundary_within20']:5.1f}% {100 * r['viseme_agreement']:6.1f}% "
+                     f"{r['first_words_off_100ms']:9d} {r['zero_length_words']:4d}")
     return "\n".join(lines)
 
 
