@@ -11,6 +11,7 @@ import numpy as np
 
 from .errors import AudioError
 from .phonemes import PhoneSet, describe_symbol
+from .ownership import own_words
 from .script import Script
 
 
@@ -104,7 +105,7 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
             start, ipa = last.start, last.ipa
         phones.append(Phone(phone, ipa, start, end, word, stress))
 
-    symbols = _unmerge(symbols, sample_rate)
+    symbols = own_words(script, _unmerge(symbols, sample_rate))
     cursor = 0.0
     engine_char, engine_word, begun = None, 0, set()
     split: dict[str, tuple] = {}  # an eSpeak phoneme name → its phone ids, worked out once per name

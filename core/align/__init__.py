@@ -1,6 +1,6 @@
-"""Forced alignment of audio to its transcript, for every language eSpeak speaks: ``align_transcript``
-(transcript.py) is the entry point; features, DTW, the eSpeak reference and its warps, boundary rules and the
-re-segmentation pass each have a module."""
+"""Forced alignment of audio to its transcript: English through PocketSphinx first (sphinx.py, english.py),
+every language eSpeak speaks through ``align_transcript`` (transcript.py: the eSpeak reference warped onto the
+audio); features, DTW, the reference and its warps, boundary rules and the re-segmentation pass each have a module."""
 
 from __future__ import annotations
 
