@@ -16,7 +16,7 @@ from .errors import SpeechError
 from .expressions import EXPRESSION_SHAPES, MOODS, ExpressionRules, emotion_keys
 from .rig import ABSTRACT_CHANNELS, RigPreset
 from .script import Script
-from .visemes import MOUTH_SHAPES, MouthTrack
+from .visemes import MOUTH_SHAPES, MouthTrack, Segment
 
 CLOSURE_PHONES = frozenset({"b", "m", "p"})  # a lip closure is never merged away
 SILENCE_EDGE = 0.06   # s: a long pause closes the mouth this soon after speech stops
@@ -102,9 +102,12 @@ class _Peak:
     span: float  # how much of the line this key stands for (merging weight)
 
 
-def mouth_peaks(track: MouthTrack, settings: AnimationSettings) -> list[_Peak]:
-    """One key per viseme (per segment for diphthongs), a closed mouth over pauses and at both ends."""
-    rest = np.zeros(len(MOUTH_SHAPES))
+def mouth_peaks(track: MouthTrack, settings: AnimationSettings, width: int = len(MOUTH_SHAPES),
+                hold: frozenset[str] = frozenset()) -> list[_Peak]:
+    """One key per viseme (per segment for diphthongs), a closed mouth over pauses and at both ends.
+    ``width``: the length of the segments' weight vectors (abstract shapes, or a rig's keys); phones in ``hold``
+    are keyed at a quarter and three quarters of their length, so their shape holds over the phone."""
+    rest = np.zeros(width)
     peaks: list[_Peak] = []
     for mp in track:
         d = mp.end - mp.start
@@ -114,6 +117,11 @@ def mouth_peaks(track: MouthTrack, settings: AnimationSettings) -> list[_Peak]:
                 peaks.append(_Peak(mp.end - SILENCE_EDGE, rest, "sil", d / 2))
             else:
                 peaks.append(_Peak(mp.start + d / 2, rest, "sil", d))
+            continue
+        if mp.phone in hold and len(mp.segments) == 1:
+            w = mp.segments[0].weights * settings.strength
+            peaks.append(_Peak(mp.start + d / 4, w, mp.phone, d / 2))
+            peaks.append(_Peak(mp.end - d / 4, w, mp.phone, d / 2))
             continue
         at = 0.0
         for seg in mp.segments:
@@ -162,13 +170,30 @@ def merge_peaks(peaks: list[_Peak], min_gap: float) -> list[_Peak]:
     return [first] + [p for p in inner if start < p.time < end] + [last]
 
 
+def rig_mouth_track(track: MouthTrack, rig: RigPreset) -> MouthTrack:
+    """The mouth track over the rig's keys: a phone of the rig's [phones] table shows that table's shapes,
+    every other phone its (coarticulated) abstract shapes through the rig's linear map."""
+    mouth_map = rig.matrix[:len(MOUTH_SHAPES)]
+    return tuple(mp.with_segments(rig.phones.get(mp.phone)
+                                  or tuple(Segment(s.fraction, s.weights @ mouth_map) for s in mp.segments))
+                 for mp in track)
+
+
 def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, expressions: ExpressionRules,
                  rig: RigPreset, settings: AnimationSettings) -> ShapeTracks:
-    """The whole shape-track stage: keys, rig mapping, clamping and sparsification."""
+    """The whole shape-track stage: keys, rig mapping, clamping and sparsification.
+
+    With a rig that has a [phones] table the mouth is keyed and eased in the rig's own key space (the table's
+    phones show its shapes); otherwise in the abstract shapes, mapped to the rig at the end."""
     settings.validate()
     fps = float(settings.fps)
     min_gap = max(settings.min_hold, (1.0 / fps) if settings.snap else 0.0)
-    peaks = merge_peaks(mouth_peaks(track, settings), min_gap)
+    keyed = bool(rig.phones)
+    n_mouth = len(rig.keys) if keyed else len(MOUTH_SHAPES)
+    # a mouth chart swaps drawings: its lip closures hold closed over the whole phone
+    peaks = mouth_peaks(rig_mouth_track(track, rig), settings, n_mouth, CLOSURE_PHONES) if keyed \
+        else mouth_peaks(track, settings)
+    peaks = merge_peaks(peaks, min_gap)
     mouth_t = np.array([p.time for p in peaks]) * fps
     mouth_v = np.array([p.weights for p in peaks])
     # constraint activation rides on the mouth keys: 1 while a constrained phone is spoken
@@ -193,7 +218,7 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
     else:
         grid = np.union1d(mouth_t, emo_t)
     m = ease_eval(mouth_t, mouth_all, grid)
-    mouth, act = m[:, :len(MOUTH_SHAPES)], m[:, len(MOUTH_SHAPES):]
+    mouth, act = m[:, :n_mouth], m[:, n_mouth:]
     intensity = linear_eval(emo_t, emo_v, grid) * settings.expression_strength
     expr = np.zeros((len(grid), len(EXPRESSION_SHAPES)))
     for e, emotion in enumerate(MOODS):
@@ -207,11 +232,19 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
         for j, k in enumerate(own):
             shapes = shapes + a[:, j:j + 1] * expressions.constraints[k].shapes[None, :]
         expr += level * shapes
-    abstract = np.hstack([mouth, expr])
-    used = np.flatnonzero(np.abs(abstract).max(axis=0) > TOLERANCE) if len(grid) else np.array([], int)
     unmapped = ~rig.matrix.any(axis=1)
+    if keyed:
+        spoken = [s.weights for mp in track if mp.phone not in rig.phones for s in mp.segments]
+        mouth_used = (np.abs(np.array(spoken)).max(axis=0) > TOLERANCE) if spoken \
+            else np.zeros(len(MOUTH_SHAPES), bool)
+        expr_used = np.abs(expr).max(axis=0) > TOLERANCE if len(grid) else np.zeros(len(EXPRESSION_SHAPES), bool)
+        used = np.flatnonzero(np.concatenate([mouth_used, expr_used]))
+        values = np.clip(mouth + expr @ rig.matrix[len(MOUTH_SHAPES):], 0.0, 1.0)
+    else:
+        abstract = np.hstack([mouth, expr])
+        used = np.flatnonzero(np.abs(abstract).max(axis=0) > TOLERANCE) if len(grid) else np.array([], int)
+        values = np.clip(abstract @ rig.matrix, 0.0, 1.0)
     missing = tuple(ABSTRACT_CHANNELS[i] for i in used if unmapped[i])
-    values = np.clip(abstract @ rig.matrix, 0.0, 1.0)
     channels = {}
     for c, key in enumerate(rig.keys):
         v = values[:, c]
@@ -222,7 +255,10 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
     if settings.blinks and rig.blink:
         _add_blinks(channels, blink_keys(script.text, duration, fps, settings.snap),
                     tuple(dict.fromkeys(rig.blink.values())), grid if settings.per_frame else None)
-    mouth_keys = tuple(k for c, k in enumerate(rig.keys) if rig.matrix[:len(MOUTH_SHAPES), c].any())
+    drives = rig.matrix[:len(MOUTH_SHAPES)].any(axis=0)
+    for segments in rig.phones.values():
+        drives = drives | np.any([s.weights != 0 for s in segments], axis=0)
+    mouth_keys = tuple(k for c, k in enumerate(rig.keys) if drives[c])
     return ShapeTracks(fps, duration, channels, missing, mouth_keys)
 
 

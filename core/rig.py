@@ -1,5 +1,10 @@
 """Rig presets (presets/rigs/*.toml): a linear map from abstract shapes to a rig's shape-key names,
-tolerant name matching, and detection of the preset that fits a mesh's shape keys."""
+tolerant name matching, and detection of the preset that fits a mesh's shape keys.
+
+A preset may also have a ``[phones]`` table: phone → the rig's own shape (a key name, a table of key
+weights, or a transition ``[{shapes = "E", fraction = 0.6}, {shapes = "B", fraction = 0.4}]``). Those
+phones show it instead of their abstract mouth shapes: a 2D mouth chart (Rhubarb, Preston Blair) keeps
+its documented meaning where the linear map of the 16 abstract shapes cannot give it."""
 
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ import numpy as np
 from .errors import RuleError
 from .expressions import EXPRESSION_SHAPES
 from .rulefile import PRESETS_DIR, Checker, read_toml
-from .visemes import MOUTH_SHAPES, PAPER_NAMES
+from .visemes import MOUTH_SHAPES, PAPER_NAMES, Segment
 
 ABSTRACT_CHANNELS = MOUTH_SHAPES + EXPRESSION_SHAPES
 CHANNEL_INDEX = {name: i for i, name in enumerate(ABSTRACT_CHANNELS)}
@@ -83,6 +88,8 @@ class RigPreset:
     file: str = ""
     id: str = ""
     aliases: dict[str, tuple[str, ...]] = field(default_factory=dict)  # key → other spellings of it
+    # phone → its segments with weights over ``keys`` (the [phones] table); shown instead of the abstract shapes
+    phones: dict[str, tuple[Segment, ...]] = field(default_factory=dict)
 
     def unmapped(self) -> list[str]:
         """Abstract shapes that drive no shape key on this rig."""
@@ -114,7 +121,17 @@ class RigPreset:
             if key in found:
                 matrix[:, keys.index(found[key])] += self.matrix[:, c]  # two preset keys on one mesh key add up
         blink = {side: found[key] for side, key in self.blink.items() if key in found}
-        return replace(self, keys=tuple(keys), matrix=matrix, blink=blink, aliases={})
+        phones = {}
+        for phone, segments in self.phones.items():
+            bound = []
+            for seg in segments:
+                w = np.zeros(len(keys))
+                for c, key in enumerate(self.keys):
+                    if key in found:
+                        w[keys.index(found[key])] += seg.weights[c]
+                bound.append(Segment(seg.fraction, w))
+            phones[phone] = tuple(bound)
+        return replace(self, keys=tuple(keys), matrix=matrix, blink=blink, aliases={}, phones=phones)
 
 
 class RigMatch(NamedTuple):
@@ -133,7 +150,7 @@ class RigMatch(NamedTuple):
 
 def rig_from_data(data: dict, file: str, default_name: str) -> RigPreset:
     top = Checker(file)
-    top.only(data, {"name", "description", "shapes", "blink", "aliases"})
+    top.only(data, {"name", "description", "shapes", "blink", "aliases", "phones"})
     shapes = top.table(top.get(data, "shapes", dict), "shapes")
     check = Checker(file, "shapes")
     keys: list[str] = []
@@ -168,9 +185,61 @@ def rig_from_data(data: dict, file: str, default_name: str) -> RigPreset:
             raise acheck.error("not a shape key of this preset (aliases name other spellings of a mapped key)", key)
         if not isinstance(spellings, list) or not all(isinstance(s, str) and s for s in spellings):
             raise acheck.error("expected a list of shape-key names", key)
+    phones = _phone_table(top.table(top.get(data, "phones", dict, {}), "phones"), keys, file)
     return RigPreset(top.get(data, "name", str, default_name), tuple(keys), matrix, dict(blink),
                      top.get(data, "description", str, ""), file, default_name,
-                     {k: tuple(v) for k, v in aliases.items()})
+                     {k: tuple(v) for k, v in aliases.items()}, phones)
+
+
+def _key_weights(value: object, keys: list[str], check: Checker, key: str) -> np.ndarray:
+    """"E" / {E = 0.7, C = 0.3} → weights over ``keys``; every name must be a key the [shapes] table maps."""
+    table = {value: 1.0} if isinstance(value, str) else value
+    if not isinstance(table, dict) or not table:
+        raise check.error("expected a shape-key name, a table of shape-key weights or a list of segments", key)
+    w = np.zeros(len(keys))
+    for name, weight in table.items():
+        if name not in keys:
+            raise check.error(f"unknown shape {name!r}; this preset's shapes are {', '.join(keys)}", key)
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not 0 <= weight <= 1:
+            raise check.error(f"weight of {name!r} must be a number in [0, 1], got {weight!r}", key)
+        w[keys.index(name)] += float(weight)
+    return w
+
+
+def _phone_table(table: dict, keys: list[str], file: str) -> dict[str, tuple[Segment, ...]]:
+    """The [phones] table: phone id or alias → segments over the preset's keys (validated like the rest)."""
+    if not table:
+        return {}
+    from .phonemes import load_phoneset
+
+    phoneset = load_phoneset()
+    check = Checker(file, "phones")
+    out: dict[str, tuple[Segment, ...]] = {}
+    for name, value in table.items():
+        phone = phoneset.canonical(name)
+        if phone is None or phone == "sil":
+            raise check.error(f"unknown phone {name!r} (not an id or alias in {phoneset.file}; silence is the "
+                              "rest mouth)", name)
+        if phone in out:
+            raise check.error(f"phone {phone!r} is listed twice", name)
+        if isinstance(value, list):
+            if not value:
+                raise check.error("a transition needs at least one segment", name)
+            segments = []
+            for i, seg in enumerate(value):
+                seg_check = Checker(file, f"phones.{name}[{i}]")
+                seg = seg_check.table(seg)
+                seg_check.only(seg, {"shapes", "fraction"})
+                fraction = seg_check.number(seg, "fraction", 0.0, 1.0)
+                segments.append(Segment(fraction, _key_weights(seg_check.get(seg, "shapes", (str, dict)), keys,
+                                                               seg_check, "shapes")))
+            total = sum(s.fraction for s in segments)
+            if abs(total - 1.0) > 1e-6:
+                raise check.error(f"segment fractions must add up to 1, they add up to {total:g}", name)
+            out[phone] = tuple(segments)
+        else:
+            out[phone] = (Segment(1.0, _key_weights(value, keys, check, name)),)
+    return out
 
 
 def available_rigs() -> list[str]:
