@@ -24,18 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-if __package__ in (None, ""):  # run as a script: this checkout importable as expressive_speech (a link per checkout)
-    import os
-    import tempfile
-    import zlib
-
-    _root = Path(__file__).resolve().parents[2]
-    _link = Path(tempfile.gettempdir()) / f"es-eval-pkg-{zlib.crc32(str(_root).encode()):08x}"
-    _link.mkdir(exist_ok=True)
-    if not (_link / "expressive_speech").exists():
-        os.symlink(_root, _link / "expressive_speech", target_is_directory=True)
-    sys.path.insert(0, str(_link))
-    from expressive_speech.tests.eval import human  # noqa: E402
+if __package__ in (None, ""):  # run as a script: human.py makes this checkout importable as expressive_speech
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import human  # noqa: E402
 else:
     from . import human
 
