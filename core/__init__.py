@@ -19,9 +19,10 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     # errors
     **{name: (".errors", name) for name in (
         "AudioError", "BackendError", "Cancelled", "RuleError", "SpeechError", "TagError")},
-    "SettingsError": (".animation", "SettingsError"),
+    "SettingsError": (".animation_settings", "SettingsError"),
+    "AnimationSettings": (".animation_settings", "AnimationSettings"),
     # stage types and their builders
-    **{name: (".animation", name) for name in ("AnimationSettings", "ShapeTracks", "build_tracks")},
+    **{name: (".animation", name) for name in ("ShapeTracks", "build_tracks")},
     **{name: (".coarticulation", name) for name in ("RuleSet", "coarticulate", "load_rules")},
     **{name: (".expressions", name) for name in ("EXPRESSIONS", "ExpressionRules", "load_expressions")},
     **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
@@ -73,7 +74,8 @@ if TYPE_CHECKING:  # static tools see the same names
     from . import half_shapes, obj_morphs, rulesets
     from .agent import Agent, AgentRules, AgentState, Turn, load_agent
     from .align import CONFIDENCE_THRESHOLD
-    from .animation import AnimationSettings, SettingsError, ShapeTracks, build_tracks
+    from .animation import ShapeTracks, build_tracks
+    from .animation_settings import AnimationSettings, SettingsError
     from .coarticulation import RuleSet, coarticulate, load_rules
     from .errors import AudioError, BackendError, Cancelled, RuleError, SpeechError, TagError
     from .expressions import EXPRESSIONS, ExpressionRules, load_expressions

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SpeechError
+from .animation_settings import AnimationSettings, SettingsError
 from .expressions import EXPRESSION_SHAPES, MOODS, ExpressionRules, emotion_keys
 from .rig import ABSTRACT_CHANNELS, RigPreset
 from .script import Script
@@ -21,34 +21,6 @@ from .visemes import MOUTH_SHAPES, MouthTrack, Segment
 CLOSURE_PHONES = frozenset({"b", "m", "p"})  # a lip closure is never merged away
 SILENCE_EDGE = 0.06   # s: a long pause closes the mouth this soon after speech stops
 TOLERANCE = 1e-4      # values closer than this count as equal (sparse keys)
-
-
-class SettingsError(SpeechError):
-    """An animator control outside its range."""
-
-
-@dataclass(frozen=True)
-class AnimationSettings:
-    """Animator controls of the shape-track stage."""
-
-    fps: float = 24.0
-    strength: float = 1.0        # articulation: scales every mouth shape
-    expression_strength: float = 1.0
-    min_hold: float = 0.04       # s: visemes closer than this merge instead of flapping
-    anticipation: float = 0.0    # s: the mouth leads the audio by this much
-    emotion_ramp: float = 0.25   # s: length of a transition between emotions
-    per_frame: bool = False      # one key per frame (game engines) instead of sparse keys
-    snap: bool = True            # keys on whole frames
-    blinks: bool = False         # natural blinks (every 2–5 s) on the rig's blink keys
-
-    def validate(self) -> None:
-        checks = [("fps", self.fps, 1.0, 1000.0), ("strength", self.strength, 0.0, 2.0),
-                  ("expression_strength", self.expression_strength, 0.0, 2.0),
-                  ("min_hold", self.min_hold, 0.0, 1.0), ("anticipation", self.anticipation, -0.5, 0.5),
-                  ("emotion_ramp", self.emotion_ramp, 0.001, 5.0)]
-        for name, value, lo, hi in checks:
-            if not isinstance(value, (int, float)) or not lo <= value <= hi:
-                raise SettingsError(f"{name} = {value!r} is outside [{lo:g}, {hi:g}]")
 
 
 @dataclass(frozen=True)

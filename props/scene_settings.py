@@ -1,15 +1,11 @@
 """The Speech sidebar's settings, stored per scene (`scene.expressive_speech`)."""
 
-from types import SimpleNamespace
-
 import bpy
 
 from .. import core
 from . import hooks
 
-# the defaults of core.AnimationSettings (in s; the panel shows ms), kept here so that registering needs no
-# core import (the core's animation module loads numpy); tests/blender/test_registration.py checks they match
-_DEFAULTS = SimpleNamespace(strength=1.0, expression_strength=1.0, min_hold=0.04, anticipation=0.0, emotion_ramp=0.25)
+_DEFAULTS = core.AnimationSettings()  # in s (the panel shows ms); a light module: registering loads no numpy
 
 
 def _live(self, context):

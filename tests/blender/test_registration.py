@@ -81,19 +81,18 @@ def test_operators_are_undoable_and_searchable():
         assert cls.__doc__ and cls.bl_label
 
 
-def test_register_imports_no_speech_engine():
-    """In a fresh process, so that nothing earlier (other tests) has imported eSpeak or phonemizer."""
+def test_register_imports_no_speech_engine_and_no_heavy_core_module():
+    """In a fresh process, so that nothing earlier (other tests) has imported eSpeak, phonemizer or the pipeline.
+    (How long register() takes is measured in tests/bench/bench_register.py.)"""
     script = textwrap.dedent("""
-        import sys, time
+        import sys
         import bpy
         import expressive_speech
-        t0 = time.perf_counter()
         expressive_speech.register()
-        took = time.perf_counter() - t0
-        heavy = sorted(m for m in sys.modules if m == "phonemizer" or m.startswith("phonemizer.")
-                       or m in ("expressive_speech.core.speech.espeak", "espeakng_loader"))
+        heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("phonemizer", "espeakng_loader", "soundfile")
+                       or (m.startswith("expressive_speech.core.")
+                           and m not in ("expressive_speech.core.errors", "expressive_speech.core.animation_settings")))
         print("HEAVY", heavy)
-        print("TOOK", took)
         assert hasattr(bpy.types.Scene, "expressive_speech")
         expressive_speech.unregister()
     """)
@@ -101,19 +100,15 @@ def test_register_imports_no_speech_engine():
     env = dict(os.environ, PYTHONPATH=package_parent)
     done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
-    lines = dict(line.split(" ", 1) for line in done.stdout.splitlines() if line.startswith(("HEAVY", "TOOK")))
-    assert lines["HEAVY"] == "[]"
-    assert float(lines["TOOK"]) < 1.0
+    heavy = [line.split(" ", 1)[1] for line in done.stdout.splitlines() if line.startswith("HEAVY")]
+    assert heavy == ["[]"]
 
 
 def test_values_spelled_out_for_a_light_register_match_the_core():
-    """props/ and operators/ spell out a few core values so that register() imports no core module."""
+    """operators/ spells out a core value so that register() imports no core module that loads numpy."""
     from expressive_speech import core
     from expressive_speech.operators import morphs
 
-    defaults = core.AnimationSettings()
-    for name, value in vars(scene_settings._DEFAULTS).items():
-        assert getattr(defaults, name) == value, name
     assert morphs.UPPER_GROUP == core.half_shapes.UPPER_GROUP
 
 
