@@ -33,12 +33,16 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
         "ABSTRACT_CHANNELS", "BLINK_SIDES", "DEFAULT_RIG", "RIGS_DIR", "RigMatch", "RigPreset", "available_rigs",
         "detect_rig", "load_rig", "normalise_name", "rank_rigs", "rig_from_data")},
     "PRESETS_DIR": (".rulefile", "PRESETS_DIR"),
+    "RULES_DIR": (".rulefile", "RULES_DIR"),
     # voices, recordings and timing files
     "list_espeak_voices": (".speech.espeak", "list_voices"),
+    "match_espeak_voice": (".speech.espeak", "match_voice"),
     "SYSTEM_VOICE_PREFIX": (".speech.system", "PREFIX"),
     "list_system_voices": (".speech.system", "list_voices"),
     "CONFIDENCE_THRESHOLD": (".align", "CONFIDENCE_THRESHOLD"),
     **{name: (".timings_io", name) for name in ("read_timings", "script_for")},
+    "write_timings": (".timings_io", "write_timings"),
+    "write_outputs": (".export", "write_outputs"),
     # a cached utterance as text (live re-animation keeps it in the .blend)
     "dump_utterance": (".utterance_io", "dumps"),
     "load_utterance": (".utterance_io", "loads"),
@@ -81,13 +85,15 @@ if TYPE_CHECKING:  # static tools see the same names
                            reperform, speak)
     from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,
                       detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
-    from .rulefile import PRESETS_DIR
+    from .export import write_outputs
+    from .rulefile import PRESETS_DIR, RULES_DIR
     from .script import EMOTIONS, Script, parse
     from .speech import BACKENDS, Phone, Utterance, WordTiming, synthesize
     from .speech.espeak import list_voices as list_espeak_voices
+    from .speech.espeak import match_voice as match_espeak_voice
     from .speech.system import PREFIX as SYSTEM_VOICE_PREFIX
     from .speech.system import list_voices as list_system_voices
-    from .timings_io import read_timings, script_for
+    from .timings_io import read_timings, script_for, write_timings
     from .utterance_io import dumps as dump_utterance
     from .utterance_io import loads as load_utterance
     from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track

@@ -85,6 +85,10 @@ def chat(args, settings: Settings, rules) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["batch"]:  # `python -m expressive_speech batch MANIFEST --out DIR …`
+        from .batch.cli import main as batch_main
+
+        return batch_main(argv[1:])
     args = build_parser().parse_args(argv)
     args.out_given = any(a == "--out" or a.startswith("--out=") for a in argv)
     try:

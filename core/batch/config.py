@@ -1,0 +1,162 @@
+"""What every line of a batch shares (settings, rule files, exports), the per-line settings, the up-front checks and
+the input hash that `--resume` trusts."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from .manifest import Line
+
+RULE_FILES = ("phonemes.toml", "visemes.toml", "coarticulation.toml", "expressions.toml")
+EXPORT_FORMATS = {"textgrid": "timings.TextGrid", "dat": "timings.dat"}
+HASH_VERSION = 1  # bump when the meaning of the hash's inputs changes
+_CORE = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class BatchConfig:
+    """The run's shared inputs: flat `Settings.make` keywords, an optional rules folder, timing exports."""
+
+    settings: dict = field(default_factory=dict)
+    rules_dir: Path | None = None
+    exports: tuple[str, ...] = ()  # output file names, e.g. ("timings.TextGrid",)
+
+    def rule_files(self) -> tuple[tuple[str, bytes], ...]:
+        """The override rule files of ``rules_dir`` (name, bytes): shipped to workers with every job."""
+        if self.rules_dir is None:
+            return ()
+        return tuple((name, (self.rules_dir / name).read_bytes()) for name in RULE_FILES
+                     if (self.rules_dir / name).is_file())
+
+
+def line_settings(line: Line, config: BatchConfig) -> dict:
+    """Flat `Settings.make` keywords for one line (without the audio/timings paths, which the worker sets)."""
+    values = dict(config.settings)
+    if line.voice or line.language:
+        values["voice"] = line.voice or line.language
+    if line.rig:
+        values["rig"] = line.rig
+    if line.fps is not None:
+        values["fps"] = line.fps
+    return values
+
+
+def file_digest(path: Path | None = None, data: bytes | None = None) -> str | None:
+    """sha256 of a file's bytes (or of ``data``); None for no file."""
+    if data is None:
+        if path is None:
+            return None
+        data = path.read_bytes()
+    return hashlib.sha256(data).hexdigest()
+
+
+@lru_cache(maxsize=64)
+def _tree_digest(folder: str, pattern: str) -> str:
+    h = hashlib.sha256()
+    for p in sorted(Path(folder).rglob(pattern)):
+        h.update(p.relative_to(folder).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=256)
+def rig_digest(rig: str) -> str:
+    """sha256 of the rig preset file a name or path stands for."""
+    from .. import RIGS_DIR
+
+    path = Path(rig) if rig.endswith(".toml") else RIGS_DIR / f"{rig}.toml"
+    return file_digest(path) or ""
+
+
+def environment_digest(config: BatchConfig) -> str:
+    """What every line's outputs depend on besides the line: the core's code, the shipped and override rules."""
+    from .. import RULES_DIR
+
+    parts = [str(HASH_VERSION), _tree_digest(str(_CORE), "*.py"), _tree_digest(str(RULES_DIR), "*.toml"),
+             *(f"{name}:{file_digest(data=data)}" for name, data in config.rule_files()), *config.exports]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def input_hash(line: Line, settings: dict, audio: bytes | None, timings: bytes | None, environment: str) -> str:
+    """The line's input hash: text, settings, the audio and timing files' bytes, rig file, environment."""
+    doc = {"text": line.text, "settings": settings, "audio": file_digest(data=audio) if audio is not None else None,
+           "audio_suffix": line.audio.suffix.lower() if line.audio else None,
+           "timings": file_digest(data=timings) if timings is not None else None,
+           "timings_suffix": line.timings.suffix.lower() if line.timings else None,
+           "rig": rig_digest(str(settings.get("rig", "facegen"))), "environment": environment}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+class LineChecker:
+    """The up-front checks of one line against the core: voice, rig, fps, tags (each distinct value once)."""
+
+    def __init__(self, config: BatchConfig):
+        from .. import RuleBook, Settings
+
+        self.config = config
+        self.rules = RuleBook.load(config.rules_dir) if config.rules_dir else RuleBook.load()
+        base = Settings.make(**config.settings)
+        base.animation.validate()
+        if base.disabled_rules:
+            self.rules.coarticulation.without(base.disabled_rules)
+        self._voices: dict[str, str | None] = {}
+        self._rigs: dict[str, str | None] = {}
+
+    def __call__(self, line: Line) -> list[tuple[str, str]]:
+        from .. import SpeechError, parse
+
+        values = line_settings(line, self.config)
+        problems = []
+        if line.timings is None and (why := self.voice_problem(values.get("voice", "en-us"),
+                                                                 line.audio is not None)) is not None:
+            problems.append(("voice" if line.voice or not line.language else "language", why))
+        if (why := self.rig_problem(values.get("rig", "facegen"))) is not None:
+            problems.append(("rig", why))
+        if line.fps is not None:
+            from .. import SettingsError, Settings
+
+            try:
+                Settings.make(**values).animation.validate()
+            except SettingsError as exc:
+                problems.append(("fps", str(exc)))
+        if line.text is not None:
+            try:
+                parse(line.text)
+            except SpeechError as exc:
+                problems.append(("text", str(exc)))
+        return problems
+
+    def voice_problem(self, voice: str, recording: bool) -> str | None:
+        if voice not in self._voices:
+            self._voices[voice] = _voice_problem(voice, recording)
+        return self._voices[voice]
+
+    def rig_problem(self, rig: str) -> str | None:
+        if rig not in self._rigs:
+            from .. import SpeechError, load_rig
+
+            try:
+                load_rig(rig)
+                self._rigs[rig] = None
+            except SpeechError as exc:
+                self._rigs[rig] = str(exc)
+        return self._rigs[rig]
+
+
+def _voice_problem(voice: str, recording: bool) -> str | None:
+    from .. import SYSTEM_VOICE_PREFIX, SpeechError, list_espeak_voices, list_system_voices, match_espeak_voice
+
+    try:
+        if voice.startswith(SYSTEM_VOICE_PREFIX) and not recording:
+            want = voice[len(SYSTEM_VOICE_PREFIX):].lower()
+            if want and not any(want in ident[len(SYSTEM_VOICE_PREFIX):].lower() or want in name.lower()
+                                for ident, name, _ in list_system_voices()):
+                return f"unknown system voice {voice!r} (python -m expressive_speech --list-system-voices)"
+            return None
+        match_espeak_voice(list_espeak_voices(), voice)
+    except SpeechError as exc:
+        return str(exc)
+    return None

@@ -1,0 +1,139 @@
+"""One manifest line → its output files as bytes: a pure function of the job, run in any process or machine.
+
+A `Job` carries everything the line needs (text, settings, the audio/timing/rule/rig files' bytes), so a worker
+needs no shared filesystem; its `Result` carries the files back for the client to write.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from .config import BatchConfig, environment_digest, input_hash, line_settings
+from .manifest import Line
+
+
+@dataclass(frozen=True)
+class Job:
+    """Everything one line needs, picklable and self-contained."""
+
+    id: str
+    lineno: int
+    text: str | None
+    settings: dict
+    hash: str
+    audio: tuple[str, bytes] | None = None      # (file name, bytes)
+    timings: tuple[str, bytes] | None = None
+    rig: tuple[str, bytes] | None = None        # a rig .toml from the manifest's folder
+    rules: tuple[tuple[str, bytes], ...] = ()   # override rule files
+    exports: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Result:
+    """What came of one line: ``status`` ok/failed, its files (name, bytes) and one-line error."""
+
+    id: str
+    status: str
+    files: tuple[tuple[str, bytes], ...] = ()
+    duration: float = 0.0     # seconds of speech
+    seconds: float = 0.0      # wall time of the work
+    warnings: tuple[str, ...] = ()
+    error: str | None = None
+
+
+def make_job(line: Line, config: BatchConfig, environment: str | None = None) -> Job:
+    """The job of one validated line: reads its files once (for the hash and for the worker)."""
+    settings = line_settings(line, config)
+    audio = line.audio.read_bytes() if line.audio else None
+    timings = line.timings.read_bytes() if line.timings else None
+    rig = None
+    if str(settings.get("rig", "")).endswith(".toml"):
+        path = Path(settings["rig"])
+        rig = (path.name, path.read_bytes())
+    env = environment if environment is not None else environment_digest(config)
+    return Job(line.id, line.lineno, line.text, settings, input_hash(line, settings, audio, timings, env),
+               (line.audio.name, audio) if line.audio else None,
+               (line.timings.name, timings) if line.timings else None, rig, config.rule_files(), config.exports)
+
+
+# the bundled eSpeak engine is one per process and not re-entrant: a threaded worker (Dask) runs one line at a time
+_lock = threading.Lock()
+_rulebooks: dict[tuple, object] = {}
+
+
+def _rulebook(files: tuple[tuple[str, bytes], ...], folder: Path):
+    from .. import RuleBook, default_rules
+
+    if not files:
+        return default_rules()
+    key = tuple(files)
+    if key not in _rulebooks:
+        for name, data in files:
+            (folder / name).write_bytes(data)
+        _rulebooks.clear()  # one rule set a run: keep one
+        _rulebooks[key] = RuleBook.load(folder)
+    return _rulebooks[key]
+
+
+def run_job(job: Job) -> Result:
+    """Run the pipeline on one job; every failure becomes a failed `Result` with a one-line error."""
+    t0 = time.perf_counter()
+    with _lock, tempfile.TemporaryDirectory(prefix="es-batch-") as tmp:
+        folder = Path(tmp)
+        names: dict[str, str] = {}  # temp path → the name the user knows, for messages
+        try:
+            result = _run(job, folder, names)
+        except Exception as exc:  # noqa: BLE001 - one bad line never stops the others
+            from .. import SpeechError
+
+            message = str(exc) if isinstance(exc, SpeechError) else f"internal error: {type(exc).__name__}: {exc}"
+            result = Result(job.id, "failed", error=_clean(message, names, folder))
+    return replace(result, seconds=round(time.perf_counter() - t0, 4))
+
+
+def _clean(text: str, names: dict[str, str], folder: Path) -> str:
+    for path, name in names.items():
+        text = text.replace(path, name)
+    text = text.replace(str(folder) + os.sep, "")
+    return " ".join(text.split())  # one line
+
+
+def _materialise(folder: Path, sub: str, item: tuple[str, bytes] | None, names: dict[str, str]) -> str | None:
+    if item is None:
+        return None
+    (folder / sub).mkdir()
+    path = folder / sub / item[0]
+    path.write_bytes(item[1])
+    names[str(path)] = item[0]
+    return str(path)
+
+
+def _run(job: Job, folder: Path, names: dict[str, str]) -> Result:
+    from .. import RuleBook, Settings, perform, read_timings, script_for, write_outputs, write_timings
+
+    rules_folder = folder / "rules"
+    rules_folder.mkdir()
+    rules: RuleBook = _rulebook(job.rules, rules_folder)
+    values = dict(job.settings)
+    if job.rig is not None:
+        values["rig"] = _materialise(folder, "rig", job.rig, names)
+    audio = _materialise(folder, "audio", job.audio, names)
+    timings = _materialise(folder, "timings", job.timings, names)
+    settings = Settings.make(audio=audio, timings=timings, **values)
+    text = job.text
+    if text is None:  # a timing file alone: its words are the text
+        text = script_for(read_timings(timings, rules.phoneset, settings.timings_fps), None).source
+    performance = perform(text, settings, rules)
+    warnings = tuple(_clean(w, names, folder) for w in performance.warnings)
+    performance = replace(performance, warnings=warnings)
+    out = folder / "out"
+    wav, js = write_outputs(performance, out)
+    for name in job.exports:
+        write_timings(performance, out / name, phoneset=rules.phoneset)
+    files = tuple((p.name, p.read_bytes()) for p in sorted(out.iterdir()))
+    return Result(job.id, "ok", files, round(performance.utterance.duration, 4), warnings=warnings)

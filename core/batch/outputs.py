@@ -1,0 +1,74 @@
+"""A line's output folder: atomic file writes and the stamp (`batch.json`) that `--resume` trusts.
+
+The stamp is written last and removed first, so a run killed anywhere leaves either a complete, stamped folder or
+one that resume redoes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+STAMP = "batch.json"
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temp file in the same folder and `os.replace`."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_stamp(folder: Path) -> dict | None:
+    """The folder's stamp (``{"hash", "files": {name: size}}``), or None when missing or unreadable."""
+    try:
+        doc = json.loads((folder / STAMP).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) and isinstance(doc.get("files"), dict) else None
+
+
+def is_current(folder: Path, input_hash: str) -> bool:
+    """True when the folder holds complete outputs made from inputs with this hash."""
+    stamp = read_stamp(folder)
+    if stamp is None or stamp.get("hash") != input_hash:
+        return False
+    for name, size in stamp["files"].items():
+        try:
+            if (folder / name).stat().st_size != size:
+                return False
+        except OSError:
+            return False
+    return True
+
+
+def clear(folder: Path) -> None:
+    """Remove the stamp, then the files it listed: a failed line leaves nothing stale behind."""
+    stamp = read_stamp(folder)
+    (folder / STAMP).unlink(missing_ok=True)
+    for name in (stamp or {}).get("files", {}):
+        if "/" not in name and os.sep not in name:
+            (folder / name).unlink(missing_ok=True)
+
+
+def write_line(folder: Path, input_hash: str, files: tuple[tuple[str, bytes], ...]) -> None:
+    """Replace a line's outputs: drop the old stamp, write each file atomically, then the new stamp."""
+    folder.mkdir(parents=True, exist_ok=True)
+    old = read_stamp(folder)
+    (folder / STAMP).unlink(missing_ok=True)
+    names = {name for name, _ in files}
+    for name in (old or {}).get("files", {}):
+        if name not in names and "/" not in name and os.sep not in name:
+            (folder / name).unlink(missing_ok=True)
+    for name, data in files:
+        write_atomic(folder / name, data)
+    doc = {"hash": input_hash, "files": {name: len(data) for name, data in files}}
+    write_atomic(folder / STAMP, json.dumps(doc, sort_keys=True).encode())

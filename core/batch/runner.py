@@ -1,0 +1,183 @@
+"""Run a validated manifest: stream its lines into a pool (in-process, local worker processes or Dask), write each
+result as it comes back, in manifest order, with a bounded number of lines in flight."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections import deque
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+from .config import BatchConfig, environment_digest
+from .jobs import Job, Result, make_job, run_job
+from .manifest import Line, read_lines
+from .outputs import clear, is_current, write_line
+from .report import Report
+
+
+class InlinePool:
+    """``--jobs 1``: each line runs in this process when submitted."""
+
+    workers = 1
+
+    def submit(self, job: Job) -> Future:
+        future: Future = Future()
+        future.set_result(run_job(job))
+        return future
+
+    def retry(self, job: Job, exc: BaseException) -> Future | None:
+        return None
+
+    def close(self, cancel: bool = False) -> None:
+        pass
+
+
+def _warm() -> None:
+    """Worker start: load the rule files once, before the first line."""
+    from .. import default_rules
+
+    default_rules()
+
+
+class ProcessPool:
+    """``--jobs N``: N spawned worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
+
+    def __init__(self, workers: int):
+        import multiprocessing
+
+        self.workers = workers
+        self._context = multiprocessing.get_context("spawn")  # the same on every OS; no forked eSpeak state
+        self._pool = self._start()
+        self._retried: set[str] = set()
+
+    def _start(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
+
+    def submit(self, job: Job) -> Future:
+        try:
+            return self._pool.submit(run_job, job)
+        except BrokenProcessPool:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = self._start()
+            return self._pool.submit(run_job, job)
+
+    def retry(self, job: Job, exc: BaseException) -> Future | None:
+        if not isinstance(exc, BrokenProcessPool) or job.id in self._retried:
+            return None
+        self._retried.add(job.id)
+        return self.submit(job)
+
+    def close(self, cancel: bool = False) -> None:
+        self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
+
+
+def _progress(total: int, enabled: bool):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the extension does not bundle tqdm: no bar, the final table still prints
+        enabled = False
+    if not enabled:
+        class Quiet:
+            def update(self, n: int = 1) -> None: ...
+            def set_postfix_str(self, s: str) -> None: ...
+            def close(self) -> None: ...
+        return Quiet()
+    return tqdm(total=total, unit="line", file=sys.stderr, dynamic_ncols=True, smoothing=0.05, mininterval=0.5)
+
+
+def _entry(line: Line, status: str, result: Result | None = None) -> dict:
+    entry = {"id": line.id, "line": line.lineno, "status": status, "kind": line.kind}
+    if line.character is not None:
+        entry["character"] = line.character
+    if line.start is not None:
+        entry["start"] = line.start
+    if result is not None:
+        entry.update(duration=result.duration, seconds=result.seconds, warnings=list(result.warnings),
+                     error=result.error, files=[name for name, _ in result.files])
+    return entry
+
+
+def _peak_rss_mb() -> float | None:
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return round(peak / (1024 * 1024 if sys.platform == "darwin" else 1024), 1)
+
+
+def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
+              progress: bool = True, window: int | None = None) -> tuple[Report, dict]:
+    """Run every line of ``manifest`` on ``pool``; returns the closed report and its summary."""
+    t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    environment = environment_digest(config)
+    report = Report(out, manifest, total)
+    bar = _progress(total, progress)
+    pending: deque[tuple[Line, Job, Future]] = deque()
+    window = window or max(2, 4 * getattr(pool, "workers", 1))
+    written: set[str] = set()
+    duplicates = 0
+
+    def finish() -> None:
+        nonlocal duplicates
+        line, job, future = pending.popleft()
+        while True:
+            try:
+                result = future.result()
+                break
+            except Exception as exc:  # noqa: BLE001 - a lost worker or a broken pool fails this line only
+                again = pool.retry(job, exc)
+                if again is None:
+                    message = " ".join(f"{type(exc).__name__}: {exc}".split())
+                    result = Result(job.id, "failed", error=f"the worker running this line was lost ({message})")
+                    break
+                future = again
+        if job.id in written:  # never happens with unique ids and one future a line; guarded all the same
+            duplicates += 1
+            return
+        written.add(job.id)
+        folder = out / job.id
+        if result.status == "ok":
+            write_line(folder, job.hash, result.files)
+        else:
+            clear(folder)
+        report.add(_entry(line, result.status, result))
+        bar.update(1)
+        if report.counts["failed"]:
+            bar.set_postfix_str(f"{report.counts['failed']} failed")
+
+    interrupted = False
+    try:
+        for line in read_lines(manifest):
+            job = make_job(line, config, environment)
+            if resume and is_current(out / line.id, job.hash):
+                report.add(_entry(line, "skipped"))
+                bar.update(1)
+                continue
+            pending.append((line, job, pool.submit(job)))
+            while len(pending) >= window:
+                finish()
+        while pending:
+            finish()
+    except KeyboardInterrupt:
+        interrupted = True
+        pool.close(cancel=True)
+    finally:
+        bar.close()
+    if not interrupted:
+        pool.close()
+    summary = report.close(seconds=round(time.perf_counter() - t0, 3), jobs=getattr(pool, "workers", 1),
+                           interrupted=interrupted, duplicates_ignored=duplicates, client_peak_rss_mb=_peak_rss_mb())
+    return report, summary
+
+
+def default_jobs() -> int:
+    """The machine's cores (the ones this process may use where the OS says)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
