@@ -215,8 +215,9 @@ def _readable(path: Path) -> str | None:
 
 
 def read_lines(path: str | Path, check: Callable[[Line], list[tuple[str, str]]] | None = None,
-               collect: list[str] | None = None) -> Iterator[Line]:
-    """Stream the manifest's lines; problems go to ``collect`` (validation) or raise at the first one."""
+               collect: list[str] | None = None, ids: dict[str, int] | None = None) -> Iterator[Line]:
+    """Stream the manifest's lines; problems go to ``collect`` (validation) or raise at the first one; ``ids``
+    (id casefolded → line) catches duplicates."""
     path = Path(path)
     base = path.parent
     keys_checked: set[tuple[str, ...]] = set()
@@ -236,7 +237,14 @@ def read_lines(path: str | Path, check: Callable[[Line], list[tuple[str, str]]] 
             for text in check_header(path, list(columns), lineno, table=False):
                 problem(text)
         line, problems = parse_row(row, lineno, base)
-        if line is not None:
+        ident = row.get("id")
+        if ids is not None and isinstance(ident, (str, int)) and not isinstance(ident, bool) and str(ident).strip():
+            key = str(ident).strip().casefold()  # folders on macOS and Windows ignore case
+            if key in ids:
+                problems.insert(0, ("id", f"duplicate id {str(ident).strip()!r} (first on line {ids[key]})"))
+            else:
+                ids[key] = lineno
+        if line is not None and not problems:
             for name in ("audio", "timings"):
                 file = getattr(line, name)
                 if file is not None and (why := _readable(file)) is not None:
@@ -255,14 +263,7 @@ def validate(path: str | Path, check: Callable[[Line], list[tuple[str, str]]] | 
     path = Path(path)
     problems: list[str] = []
     counts = {"lines": 0, "synthesised": 0, "recording": 0, "timings": 0}
-    seen: dict[str, int] = {}
-    for line in read_lines(path, check, problems):
-        key = line.id.casefold()  # folders on macOS and Windows ignore case
-        if key in seen:
-            problems.append(f"{path}, line {line.lineno}, column 'id': duplicate id {line.id!r} "
-                            f"(first on line {seen[key]})")
-            continue
-        seen[key] = line.lineno
+    for line in read_lines(path, check, problems, {}):
         counts["lines"] += 1
         counts[line.kind] += 1
     if not problems and counts["lines"] == 0:

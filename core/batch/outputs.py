@@ -11,6 +11,7 @@ import os
 from pathlib import Path
 
 STAMP = "batch.json"
+OUTPUT_NAMES = ("animation.json", "speech.wav", "timings.TextGrid", "timings.dat")  # what a line can write
 
 
 def write_atomic(path: Path, data: bytes) -> None:
@@ -54,7 +55,7 @@ def clear(folder: Path) -> None:
     """Remove the stamp, then the files it listed: a failed line leaves nothing stale behind."""
     stamp = read_stamp(folder)
     (folder / STAMP).unlink(missing_ok=True)
-    for name in (stamp or {}).get("files", {}):
+    for name in {*OUTPUT_NAMES, *(stamp or {}).get("files", {})}:
         if "/" not in name and os.sep not in name:
             (folder / name).unlink(missing_ok=True)
 
@@ -65,8 +66,8 @@ def write_line(folder: Path, input_hash: str, files: tuple[tuple[str, bytes], ..
     old = read_stamp(folder)
     (folder / STAMP).unlink(missing_ok=True)
     names = {name for name, _ in files}
-    for name in (old or {}).get("files", {}):
-        if name not in names and "/" not in name and os.sep not in name:
+    for name in {*OUTPUT_NAMES, *(old or {}).get("files", {})} - names:  # a file the new outputs do not have
+        if "/" not in name and os.sep not in name:
             (folder / name).unlink(missing_ok=True)
     for name, data in files:
         write_atomic(folder / name, data)

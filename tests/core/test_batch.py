@@ -1,0 +1,192 @@
+"""`python -m expressive_speech batch`: manifests of text, recordings and timing files → per-line folders, the
+report, exit codes, up-front validation, resume and byte-for-byte determinism."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from expressive_speech.core import RuleBook, Settings, perform, write_outputs, write_timings
+from expressive_speech.core.batch.config import BatchConfig, LineChecker
+from expressive_speech.core.batch.manifest import ManifestError, validate
+from expressive_speech.core.batch.outputs import STAMP, is_current, write_line
+from expressive_speech.core.cli import main
+
+PARENT = os.environ["EXPRESSIVE_SPEECH_TEST_PARENT"]
+
+
+def cli(*args, cwd=None):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-m", "expressive_speech", "batch", *args], capture_output=True,
+                          text=True, env=env, timeout=300, cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def script(tmp_path_factory):
+    """A folder with a recording (take.wav), a TextGrid and a manifest of one line of each kind."""
+    root = tmp_path_factory.mktemp("script")
+    (root / "media").mkdir()
+    perf = perform("<happy>Good morning, captain.", Settings(voice="en-gb"))
+    write_outputs(perf, root / "media")
+    (root / "media" / "speech.wav").rename(root / "media" / "take.wav")
+    write_timings(perf, root / "media" / "line.TextGrid", phoneset=RuleBook.load().phoneset)
+    (root / "dialogue.csv").write_text(
+        "id,text,audio,timings,voice,character,start\n"
+        "intro_01,<surprised>Hi <happy*0.8>Susie,,,,anna,0\n"
+        'intro_02,"<sad>Well, goodbye then.",,,en-gb,bob,48\n'
+        "take_03,<happy>Good morning captain,media/take.wav,,en-gb,anna,\n"
+        "grid_04,,,media/line.TextGrid,,bob,\n", encoding="utf-8")
+    return root
+
+
+def words(doc: dict) -> list[str]:
+    return [w["text"].strip(",.") for w in doc["words"]]
+
+
+def read_tree(folder: Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != "report.json"}
+
+
+@pytest.fixture(scope="module")
+def first_run(script, tmp_path_factory):
+    out = tmp_path_factory.mktemp("out")
+    r = cli(str(script / "dialogue.csv"), "--out", str(out), "--jobs", "1", "--export", "textgrid",
+            cwd=tmp_path_factory.mktemp("elsewhere"))  # manifest paths are relative to its folder, not the cwd
+    return out, r
+
+
+def test_every_kind_of_line_gets_its_folder_and_the_report(first_run):
+    out, r = first_run
+    assert r.returncode == 0, r.stderr
+    for ident in ("intro_01", "intro_02"):
+        assert {p.name for p in (out / ident).iterdir()} == {"animation.json", "speech.wav", "timings.TextGrid", STAMP}
+    doc = json.loads((out / "intro_02" / "animation.json").read_text())
+    assert words(doc) == ["Well", "goodbye", "then"] and doc["words"][0]["emotion"] == "sad"
+    take = json.loads((out / "take_03" / "animation.json").read_text())
+    assert words(take) == ["Good", "morning", "captain"]
+    assert take["words"][0]["confidence"] is not None          # aligned to the recording
+    grid = json.loads((out / "grid_04" / "animation.json").read_text())
+    assert words(grid) == ["Good", "morning", "captain"]  # words from the TextGrid alone
+    assert not (out / "grid_04" / "speech.wav").exists()
+    report = json.loads((out / "report.json").read_text())
+    lines = {e["id"]: e for e in report["lines"]}
+    assert [e["id"] for e in report["lines"]] == ["intro_01", "intro_02", "take_03", "grid_04"]
+    assert {e["status"] for e in lines.values()} == {"ok"}
+    assert lines["intro_02"]["character"] == "bob" and lines["intro_02"]["start"] == 48
+    assert lines["take_03"]["kind"] == "recording" and lines["grid_04"]["kind"] == "timings"
+    assert lines["intro_01"]["duration"] == pytest.approx(
+        json.loads((out / "intro_01" / "animation.json").read_text())["duration"])
+    assert report["summary"]["ok"] == 4 and report["summary"]["failed"] == 0
+    assert "4 lines: 4 ok, 0 failed" in r.stdout and "intro_02" in r.stdout
+
+
+def test_same_input_same_bytes_on_any_number_of_workers(script, first_run, tmp_path):
+    out, _ = first_run
+    assert main(["batch", str(script / "dialogue.csv"), "--out", str(tmp_path), "--jobs", "2",
+                 "--export", "textgrid", "--no-progress"]) == 0
+    assert read_tree(tmp_path) == read_tree(out)
+
+
+def test_resume_redoes_only_what_changed(script, tmp_path):
+    manifest = tmp_path / "m.jsonl"
+    rows = [{"id": "a", "text": "<happy>One line"}, {"id": "b", "text": "Two lines"}, {"id": "c", "text": "Three"}]
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = tmp_path / "out"
+    run = ["batch", str(manifest), "--out", str(out), "--jobs", "1", "--no-progress"]
+    assert main(run) == 0
+    before = read_tree(out)
+    stamps = {i: (out / i / "speech.wav").stat().st_mtime_ns for i in "abc"}
+
+    def statuses():
+        return {e["id"]: e["status"] for e in json.loads((out / "report.json").read_text())["lines"]}
+
+    assert main(run + ["--resume"]) == 0
+    assert statuses() == {"a": "skipped", "b": "skipped", "c": "skipped"}
+    assert {i: (out / i / "speech.wav").stat().st_mtime_ns for i in "abc"} == stamps
+    rows[1]["text"] = "<sad>Two lines"                          # an edited line
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (out / "c" / "speech.wav").write_bytes(before["c/speech.wav"][:100])  # a write cut short by a kill
+    assert main(run + ["--resume"]) == 0
+    assert statuses() == {"a": "skipped", "b": "ok", "c": "ok"}
+    assert (out / "c" / "speech.wav").read_bytes() == before["c/speech.wav"]
+    assert main(run + ["--resume", "--rate", "200"]) == 0      # other settings: every line again
+    assert set(statuses().values()) == {"ok"}
+
+
+def test_a_killed_write_leaves_nothing_resume_trusts(tmp_path):
+    write_line(tmp_path, "h1", (("animation.json", b"{}"), ("speech.wav", b"RIFF")))
+    assert is_current(tmp_path, "h1") and not is_current(tmp_path, "h2")
+    (tmp_path / STAMP).unlink()                                  # killed before the stamp: redo
+    assert not is_current(tmp_path, "h1")
+    write_line(tmp_path, "h2", (("animation.json", b"{}"),))     # the old speech.wav is not left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["animation.json", STAMP]
+
+
+def test_one_bad_line_never_stops_the_others(tmp_path):
+    (tmp_path / "broken.wav").write_bytes(b"not audio at all")
+    (tmp_path / "m.tsv").write_text("id\ttext\taudio\nok_1\tHello\t\nbad_2\tHello\tbroken.wav\nok_3\tBye\t\n")
+    r = cli(str(tmp_path / "m.tsv"), "--out", str(tmp_path / "out"), "--jobs", "2")
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    by_id = {e["id"]: e for e in report["lines"]}
+    assert by_id["ok_1"]["status"] == by_id["ok_3"]["status"] == "ok"
+    error = by_id["bad_2"]["error"]
+    assert by_id["bad_2"]["status"] == "failed" and "broken.wav" in error and "\n" not in error
+    assert "es-batch-" not in error                            # the worker's temp folder is not in the message
+    assert not (tmp_path / "out" / "bad_2" / STAMP).exists()
+    assert "bad_2" in r.stdout and "1 failed" in r.stdout
+
+
+@pytest.mark.parametrize("name, content, needles", [
+    ("m.csv", "id,txt\na,hi\n", ["line 1, column 'txt': unknown column; did you mean 'text'?"]),
+    ("m.csv", "text\nhi\n", ["no 'id' column"]),
+    ("m.csv", "id,text\na,hi\nA,again\n", ["line 3 (id A), column 'id': duplicate id 'A' (first on line 2)"]),
+    ("m.csv", "id,text\n../up,hi\n", ["line 2 (id ../up), column 'id': id '../up' is not safe as a folder name"]),
+    ("m.csv", "id,text,voice\na,hi,vulcan\n", ["line 2 (id a), column 'voice': unknown eSpeak voice 'vulcan'"]),
+    ("m.csv", "id,text,rig\na,hi,nope\n", ["column 'rig'", "no rig preset named 'nope'"]),
+    ("m.csv", "id,text,audio\na,hi,missing.wav\n", ["line 2 (id a), column 'audio': cannot read", "missing.wav"]),
+    ("m.csv", "id,audio\na,x.wav\n", ["column 'text': a recording needs its transcript"]),
+    ("m.csv", "id,text,fps\na,hi,0\n", ["column 'fps': fps = 0.0 is outside"]),
+    ("m.csv", "id,text\na,<hapy>hi\n", ["line 2 (id a), column 'text': unknown emotion 'hapy'"]),
+    ("m.jsonl", '{"id": "a", "text": "hi"}\n{oops\n', ["line 2: not valid JSON"]),
+    ("m.csv", "", ["the manifest is empty"]),
+    ("m.csv", "id,text\n", ["the manifest has no lines"]),
+])
+def test_bad_manifests_are_clear_errors_before_any_work(tmp_path, name, content, needles):
+    (tmp_path / name).write_text(content)
+    (tmp_path / "x.wav").write_bytes(b"")
+    r = cli(str(tmp_path / name), "--out", str(tmp_path / "out"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    for needle in needles:
+        assert needle in r.stderr, r.stderr
+    assert str(tmp_path / name) in r.stderr.splitlines()[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_problem_listed_and_dry_run_only_validates(tmp_path):
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("id,text,voice\na,hi,vulcan\nb,fine,\nc,<hapy>x,\n")
+    assert validate(manifest)["lines"] == 3  # the structure alone is fine: voices and tags need the core's checks
+    with pytest.raises(ManifestError) as info:
+        validate(manifest, LineChecker(BatchConfig({"voice": "en-us"})))
+    assert [p.split(", column")[0].split(", ")[-1] for p in info.value.problems] == ["line 2 (id a)", "line 4 (id c)"]
+    r = cli(str(manifest), "--out", str(tmp_path / "out"), "--dry-run")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 2   # the voice and the tag, one line each
+    manifest.write_text("id,text\na,hi\nb,there\n")
+    r = cli(str(manifest), "--out", str(tmp_path / "out"), "--dry-run")
+    assert r.returncode == 0 and "2 lines (2 synthesised)" in r.stdout and not (tmp_path / "out").exists()
+
+
+def test_silent_lines_and_rig_and_fps_columns(tmp_path):
+    (tmp_path / "m.csv").write_text("id,text,rig,fps\na,Hello there,arkit,30\nb,Hello there,,\n")
+    assert main(["batch", str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--silent", "--jobs", "1",
+                 "--no-progress"]) == 0
+    a = json.loads((tmp_path / "o" / "a" / "animation.json").read_text())
+    b = json.loads((tmp_path / "o" / "b" / "animation.json").read_text())
+    assert a["fps"] == 30 and b["fps"] == 24 and a["rig"] != b["rig"] and a["audio"] is None
+    assert not (tmp_path / "o" / "a" / "speech.wav").exists()
