@@ -27,6 +27,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output folder: DIR/<id>/ per line, DIR/report.json")
     p.add_argument("--jobs", "-j", type=int, help="worker processes (default: the machine's cores)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the lines on this Dask scheduler's workers")
+    p.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try reaching the scheduler (default 10)")
     p.add_argument("--resume", action="store_true", help="skip lines whose outputs exist and whose inputs are unchanged")
     p.add_argument("--dry-run", action="store_true", help="validate the manifest and stop")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -86,7 +88,7 @@ def main(argv: list[str]) -> int:
         if args.scheduler:
             from .dask_runner import DaskPool
 
-            pool = DaskPool(args.scheduler)
+            pool = DaskPool(args.scheduler, args.scheduler_timeout)
         else:
             jobs = min(args.jobs or default_jobs(), counts["lines"])
             pool = InlinePool() if jobs <= 1 else ProcessPool(jobs)

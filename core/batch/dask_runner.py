@@ -11,7 +11,7 @@ class DaskPool:
     """Submits each job as one task keyed by line id and input hash; a task lost with its worker is re-run by the
     scheduler elsewhere (Dask's ``allowed-failures``), and only the client writes files."""
 
-    def __init__(self, address: str, timeout: float = 20.0):
+    def __init__(self, address: str, timeout: float = 10.0):
         try:
             from distributed import Client
         except ImportError:
