@@ -6,7 +6,9 @@ needs no shared filesystem; its `Result` carries the files back for the client t
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 import threading
 import time
@@ -64,6 +66,24 @@ def make_job(line: Line, config: BatchConfig, environment: str | None = None) ->
 # the bundled eSpeak engine is one per process and not re-entrant: a threaded worker (Dask) runs one line at a time
 _lock = threading.Lock()
 _rulebooks: dict[tuple, object] = {}
+_scratch: Path | None = None
+
+
+def _scratch_folder() -> Path:
+    """This process's scratch folder, emptied after every job (one folder a process: a folder a job costs ms)."""
+    global _scratch
+    if _scratch is None:
+        _scratch = Path(tempfile.mkdtemp(prefix="es-batch-"))
+        atexit.register(shutil.rmtree, _scratch, ignore_errors=True)
+        for sub in ("rules", "rig", "audio", "timings", "out"):
+            (_scratch / sub).mkdir()
+    return _scratch
+
+
+def _empty(folder: Path) -> None:
+    for sub in ("rig", "audio", "timings", "out"):
+        for p in (folder / sub).iterdir():
+            p.unlink()
 
 
 def _rulebook(files: tuple[tuple[str, bytes], ...], folder: Path):
@@ -73,6 +93,8 @@ def _rulebook(files: tuple[tuple[str, bytes], ...], folder: Path):
         return default_rules()
     key = tuple(files)
     if key not in _rulebooks:
+        for p in folder.iterdir():
+            p.unlink()
         for name, data in files:
             (folder / name).write_bytes(data)
         _rulebooks.clear()  # one rule set a run: keep one
@@ -83,8 +105,8 @@ def _rulebook(files: tuple[tuple[str, bytes], ...], folder: Path):
 def run_job(job: Job) -> Result:
     """Run the pipeline on one job; every failure becomes a failed `Result` with a one-line error."""
     t0 = time.perf_counter()
-    with _lock, tempfile.TemporaryDirectory(prefix="es-batch-") as tmp:
-        folder = Path(tmp)
+    with _lock:
+        folder = _scratch_folder()
         names: dict[str, str] = {}  # temp path → the name the user knows, for messages
         try:
             result = _run(job, folder, names)
@@ -93,6 +115,8 @@ def run_job(job: Job) -> Result:
 
             message = str(exc) if isinstance(exc, SpeechError) else f"internal error: {type(exc).__name__}: {exc}"
             result = Result(job.id, "failed", error=_clean(message, names, folder))
+        finally:
+            _empty(folder)
     return replace(result, seconds=round(time.perf_counter() - t0, 4))
 
 
@@ -106,7 +130,6 @@ def _clean(text: str, names: dict[str, str], folder: Path) -> str:
 def _materialise(folder: Path, sub: str, item: tuple[str, bytes] | None, names: dict[str, str]) -> str | None:
     if item is None:
         return None
-    (folder / sub).mkdir()
     path = folder / sub / item[0]
     path.write_bytes(item[1])
     names[str(path)] = item[0]
@@ -116,9 +139,7 @@ def _materialise(folder: Path, sub: str, item: tuple[str, bytes] | None, names: 
 def _run(job: Job, folder: Path, names: dict[str, str]) -> Result:
     from .. import RuleBook, Settings, perform, read_timings, script_for, write_outputs, write_timings
 
-    rules_folder = folder / "rules"
-    rules_folder.mkdir()
-    rules: RuleBook = _rulebook(job.rules, rules_folder)
+    rules: RuleBook = _rulebook(job.rules, folder / "rules")
     values = dict(job.settings)
     if job.rig is not None:
         values["rig"] = _materialise(folder, "rig", job.rig, names)

@@ -19,9 +19,7 @@ def write_atomic(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+            f.write(data)  # no fsync: replace is atomic against a killed process (the case resume guards)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
