@@ -49,6 +49,8 @@ class ProcessPool:
         import multiprocessing
 
         self.workers = workers
+        for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one BLAS thread a worker:
+            os.environ.setdefault(name, "1")  # N workers × N BLAS threads would fight over the same cores
         self._context = multiprocessing.get_context("spawn")  # the same on every OS; no forked eSpeak state
         self._pool = self._start()
         self._retried: set[str] = set()
@@ -141,10 +143,14 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
             return
         written.add(job.id)
         folder = out / job.id
-        if result.status == "ok":
-            write_line(folder, job.hash, result.files)
-        else:
-            clear(folder)
+        try:
+            if result.status == "ok":
+                write_line(folder, job.hash, result.files)
+            else:
+                clear(folder)
+        except OSError as exc:  # a full disk or a folder in the way fails this line, not the run
+            result = Result(job.id, "failed", duration=result.duration, seconds=result.seconds,
+                            error=f"cannot write {folder}: {exc.strerror or exc}")
         report.add(_entry(line, result.status, result))
         bar.update(1)
         if report.counts["failed"]:
@@ -153,7 +159,12 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     interrupted = False
     try:
         for line in read_lines(manifest):
-            job = make_job(line, config, environment)
+            try:
+                job = make_job(line, config, environment)
+            except OSError as exc:  # a file removed since validation
+                report.add({**_entry(line, "failed"), "error": f"cannot read {exc.filename}: {exc.strerror or exc}"})
+                bar.update(1)
+                continue
             if resume and is_current(out / line.id, job.hash):
                 report.add(_entry(line, "skipped"))
                 bar.update(1)
@@ -166,6 +177,10 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     except KeyboardInterrupt:
         interrupted = True
         pool.close(cancel=True)
+    except BaseException:  # the manifest changed under the run, …: no half report
+        pool.close(cancel=True)
+        report.abandon()
+        raise
     finally:
         bar.close()
     if not interrupted:

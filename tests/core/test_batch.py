@@ -190,3 +190,14 @@ def test_silent_lines_and_rig_and_fps_columns(tmp_path):
     b = json.loads((tmp_path / "o" / "b" / "animation.json").read_text())
     assert a["fps"] == 30 and b["fps"] == 24 and a["rig"] != b["rig"] and a["audio"] is None
     assert not (tmp_path / "o" / "a" / "speech.wav").exists()
+
+
+def test_an_unwritable_line_folder_fails_that_line_only(tmp_path):
+    (tmp_path / "m.csv").write_text("id,text\na,Hello\nb,Hello\n")
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "a").write_text("a file where the folder goes")
+    assert main(["batch", str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--jobs", "1", "--silent",
+                 "--no-progress"]) == 1
+    lines = json.loads((tmp_path / "o" / "report.json").read_text())["lines"]
+    assert [(e["id"], e["status"]) for e in lines] == [("a", "failed"), ("b", "ok")]
+    assert lines[0]["error"].startswith(f"cannot write {tmp_path / 'o' / 'a'}")
