@@ -61,6 +61,8 @@ def safe_id_problem(value: str) -> str | None:
                 "starting with a letter or digit")
     if value.endswith(".") or value.split(".")[0].lower() in _RESERVED:
         return f"id {value!r} is not safe as a folder name on Windows"
+    if value.lower() == "report.json":
+        return "id 'report.json' is the name of the batch report in the output folder"
     return None
 
 
