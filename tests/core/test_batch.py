@@ -201,3 +201,17 @@ def test_an_unwritable_line_folder_fails_that_line_only(tmp_path):
     lines = json.loads((tmp_path / "o" / "report.json").read_text())["lines"]
     assert [(e["id"], e["status"]) for e in lines] == [("a", "failed"), ("b", "ok")]
     assert lines[0]["error"].startswith(f"cannot write {tmp_path / 'o' / 'a'}")
+
+
+@pytest.mark.parametrize("tqdm_present", [True, False])
+def test_progress_bar_on_stderr_and_runs_without_tqdm(tmp_path, tqdm_present):
+    (tmp_path / "m.csv").write_text("id,text\na,Hello\nb,There\n")
+    block = "" if tqdm_present else "sys.modules['tqdm'] = None; "  # the Blender extension bundles no tqdm
+    code = (f"import sys; {block}from expressive_speech.core.cli import main; "
+            f"sys.exit(main(['batch', {str(tmp_path / 'm.csv')!r}, '--out', {str(tmp_path / 'o')!r}, '--silent', "
+            "'--jobs', '1']))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert ("2/2" in r.stderr) is tqdm_present and "Traceback" not in r.stderr
+    assert "2 lines: 2 ok, 0 failed" in r.stdout
