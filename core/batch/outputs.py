@@ -26,6 +26,12 @@ def write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
+def remove_temp_files(folder: Path) -> None:
+    """Remove the temp files (``.NAME.PID.tmp``) a killed run left in ``folder``."""
+    for p in folder.glob(".*.tmp"):
+        p.unlink(missing_ok=True)
+
+
 def read_stamp(folder: Path) -> dict | None:
     """The folder's stamp (``{"hash", "files": {name: size}}``), or None when missing or unreadable."""
     try:
@@ -63,6 +69,7 @@ def write_line(folder: Path, input_hash: str, files: tuple[tuple[str, bytes], ..
     folder.mkdir(parents=True, exist_ok=True)
     old = read_stamp(folder)
     (folder / STAMP).unlink(missing_ok=True)
+    remove_temp_files(folder)
     names = {name for name, _ in files}
     for name in {*OUTPUT_NAMES, *(old or {}).get("files", {})} - names:  # a file the new outputs do not have
         if "/" not in name and os.sep not in name:

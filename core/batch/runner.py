@@ -14,7 +14,7 @@ from pathlib import Path
 from .config import BatchConfig, environment_digest
 from .jobs import Job, Result, make_job, run_job
 from .manifest import Line, read_lines
-from .outputs import clear, is_current, write_line
+from .outputs import clear, is_current, remove_temp_files, write_line
 from .report import Report
 
 
@@ -116,6 +116,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     """Run every line of ``manifest`` on ``pool``; returns the closed report and its summary."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
+    remove_temp_files(out)  # a killed run's unfinished report
     environment = environment_digest(config)
     report = Report(out, manifest, total)
     bar = _progress(total, progress)

@@ -122,7 +122,8 @@ def test_a_killed_write_leaves_nothing_resume_trusts(tmp_path):
     assert is_current(tmp_path, "h1") and not is_current(tmp_path, "h2")
     (tmp_path / STAMP).unlink()                                  # killed before the stamp: redo
     assert not is_current(tmp_path, "h1")
-    write_line(tmp_path, "h2", (("animation.json", b"{}"),))     # the old speech.wav is not left behind
+    (tmp_path / ".speech.wav.4242.tmp").write_bytes(b"RI")     # killed inside a write
+    write_line(tmp_path, "h2", (("animation.json", b"{}"),))     # neither it nor the old speech.wav is left
     assert sorted(p.name for p in tmp_path.iterdir()) == ["animation.json", STAMP]
 
 
@@ -215,3 +216,31 @@ def test_progress_bar_on_stderr_and_runs_without_tqdm(tmp_path, tqdm_present):
     assert r.returncode == 0, r.stderr
     assert ("2/2" in r.stderr) is tqdm_present and "Traceback" not in r.stderr
     assert "2 lines: 2 ok, 0 failed" in r.stdout
+
+
+def test_a_run_killed_midway_resumes_to_the_same_bytes(tmp_path):
+    import signal
+    import time
+
+    manifest = tmp_path / "m.jsonl"
+    manifest.write_text("".join(json.dumps({"id": f"k{n}", "text": f"<happy>Line number {n} of the killed run."})
+                                + "\n" for n in range(10)))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    out = tmp_path / "out"
+    run = [sys.executable, "-m", "expressive_speech", "batch", str(manifest), "--out", str(out), "--jobs", "1",
+           "--no-progress"]
+    proc = subprocess.Popen(run, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline and len(list(out.glob("*/" + STAMP))) < 3:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    stamped = {p.parent.name for p in out.glob("*/" + STAMP)}
+    assert 3 <= len(stamped) < 10, "the run was not killed midway"
+    assert not (out / "report.json").exists()                  # no report from a killed run …
+    r = subprocess.run(run + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    statuses = {e["id"]: e["status"] for e in json.loads((out / "report.json").read_text())["lines"]}
+    assert {i for i, s in statuses.items() if s == "skipped"} == stamped  # … and only complete lines trusted
+    assert main(["batch", str(manifest), "--out", str(tmp_path / "clean"), "--jobs", "1", "--no-progress"]) == 0
+    assert read_tree(out) == read_tree(tmp_path / "clean")     # no temp file or half-written file left
