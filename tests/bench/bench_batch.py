@@ -1,7 +1,7 @@
 """Batch speed, in one run: 200 synthesised lines and a set of recordings on 1 vs N worker processes (speed-up), and
 a generated 10 000-line silent manifest (lines per second, the client's peak memory).
 
-Run: python tests/bench/bench_batch.py [--lines 200] [--recordings 40] [--big 10000] [--jobs N]
+Run: python tests/bench/bench_batch.py [--lines 200] [--recordings 40] [--big 10000] [--jobs N] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -47,11 +47,17 @@ def batch(manifest: Path, out: Path, *args: str) -> tuple[float, dict]:
     return seconds, json.loads((out / "report.json").read_text())["summary"]
 
 
-def speedup(name: str, manifest: Path, tmp: Path, jobs: int) -> None:
-    t1, s1 = batch(manifest, tmp / f"{name}-1", "--jobs", "1")
-    tn, sn = batch(manifest, tmp / f"{name}-{jobs}", "--jobs", str(jobs))
-    print(f"{name}: {s1['lines']} lines, {s1['speech_seconds']:.0f} s of speech: --jobs 1 {t1:.1f} s, "
-          f"--jobs {jobs} {tn:.1f} s → speed-up {t1 / tn:.2f}x ({sn['lines'] / tn:.1f} lines/s)", flush=True)
+def speedup(name: str, manifest: Path, tmp: Path, jobs: int, repeat: int) -> None:
+    """Best of ``repeat`` interleaved runs each (a shared machine's load comes and goes), whole CLI runs."""
+    t1 = tn = float("inf")
+    for n in range(repeat):
+        t, s1 = batch(manifest, tmp / f"{name}-1-{n}", "--jobs", "1")
+        t1 = min(t1, t)
+        t, sn = batch(manifest, tmp / f"{name}-{jobs}-{n}", "--jobs", str(jobs))
+        tn = min(tn, t)
+    print(f"{name}: {s1['lines']} lines, {s1['speech_seconds']:.0f} s of speech, best of {repeat}: --jobs 1 "
+          f"{t1:.1f} s, --jobs {jobs} {tn:.1f} s → speed-up {t1 / tn:.2f}x ({sn['lines'] / tn:.1f} lines/s; "
+          f"load average now {os.getloadavg()[0]:.1f})", flush=True)
 
 
 def main() -> None:
@@ -60,6 +66,7 @@ def main() -> None:
     p.add_argument("--recordings", type=int, default=40)
     p.add_argument("--big", type=int, default=10_000)
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    p.add_argument("--repeat", type=int, default=3, help="runs of each speed-up case (the best counts)")
     args = p.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}", flush=True)
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp_name:
@@ -67,7 +74,7 @@ def main() -> None:
         if args.lines:
             texts = lines(args.lines)
             m = write_manifest(tmp / "synth.jsonl", [{"id": f"s{i:04d}", "text": t} for i, t in enumerate(texts)])
-            speedup("synthesised", m, tmp, args.jobs)
+            speedup("synthesised", m, tmp, args.jobs, args.repeat)
         if args.recordings:
             # the recordings: eSpeak renditions in another voice, then aligned back as if recorded
             texts = lines(args.recordings, seed=5)
@@ -75,7 +82,7 @@ def main() -> None:
                                                      for i, t in enumerate(texts)])
             batch(src, tmp / "takes", "--jobs", str(args.jobs), "--rate", "150")
             rows = [{"id": f"r{i:04d}", "text": t, "audio": f"takes/r{i:04d}/speech.wav"} for i, t in enumerate(texts)]
-            speedup("recordings", write_manifest(tmp / "rec.jsonl", rows), tmp, args.jobs)
+            speedup("recordings", write_manifest(tmp / "rec.jsonl", rows), tmp, args.jobs, args.repeat)
         if args.big:
             words = [s.split()[0] for s in SENTENCES]
             rows = ({"id": f"b{i:05d}", "text": f"{words[i % len(words)]} line {i % 97}", "character": "npc"}
