@@ -217,9 +217,10 @@ def _readable(path: Path) -> str | None:
 
 
 def read_lines(path: str | Path, check: Callable[[Line], list[tuple[str, str]]] | None = None,
-               collect: list[str] | None = None, ids: dict[str, int] | None = None) -> Iterator[Line]:
+               collect: list[str] | None = None, ids: dict[str, int] | None = None,
+               check_files: bool = True) -> Iterator[Line]:
     """Stream the manifest's lines; problems go to ``collect`` (validation) or raise at the first one; ``ids``
-    (id casefolded → line) catches duplicates."""
+    (id casefolded → line) catches duplicates; ``check_files`` opens each audio/timing file."""
     path = Path(path)
     base = path.parent
     keys_checked: set[tuple[str, ...]] = set()
@@ -246,13 +247,13 @@ def read_lines(path: str | Path, check: Callable[[Line], list[tuple[str, str]]] 
                 problems.insert(0, ("id", f"duplicate id {str(ident).strip()!r} (first on line {ids[key]})"))
             else:
                 ids[key] = lineno
-        if line is not None and not problems:
+        if line is not None and not problems and check_files:
             for name in ("audio", "timings"):
                 file = getattr(line, name)
                 if file is not None and (why := _readable(file)) is not None:
                     problems.append((name, why))
-            if check is not None and not problems:
-                problems.extend(check(line))
+        if line is not None and not problems and check is not None:
+            problems.extend(check(line))
         where = f"{path}, line {lineno}" + (f" (id {row.get('id')!s})" if row.get("id") not in (None, "") else "")
         for column, text in problems:
             problem(f"{where}, column {column!r}: {text}")

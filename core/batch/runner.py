@@ -43,7 +43,7 @@ def _warm() -> None:
 
 
 class ProcessPool:
-    """``--jobs N``: N spawned worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
+    """``--jobs N``: N worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
 
     def __init__(self, workers: int):
         import multiprocessing
@@ -51,7 +51,11 @@ class ProcessPool:
         self.workers = workers
         for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one BLAS thread a worker:
             os.environ.setdefault(name, "1")  # N workers × N BLAS threads would fight over the same cores
-        self._context = multiprocessing.get_context("spawn")  # the same on every OS; no forked eSpeak state
+        if sys.platform.startswith("linux"):  # workers forked from one clean, single-threaded preloaded process
+            self._context = multiprocessing.get_context("forkserver")
+            self._context.set_forkserver_preload([__name__.rpartition(".")[0] + ".preload"])
+        else:  # macOS, Windows: fresh interpreters (run_job and _warm are top-level, so spawn-safe)
+            self._context = multiprocessing.get_context("spawn")
         self._pool = self._start()
         self._retried: set[str] = set()
 
@@ -120,7 +124,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     environment = environment_digest(config)
     report = Report(out, manifest, total)
     bar = _progress(total, progress)
-    pending: deque[tuple[Line, Job, Future]] = deque()
+    pending: deque[tuple[Line, Job | None, Future | None]] = deque()
     window = window or max(2, 4 * getattr(pool, "workers", 1))
     written: set[str] = set()
     duplicates = 0
@@ -128,29 +132,33 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     def finish() -> None:
         nonlocal duplicates
         line, job, future = pending.popleft()
+        if future is None:  # unchanged since the stamped run: reported in its place in the manifest
+            report.add(_entry(line, "skipped"))
+            bar.update(1)
+            return
         while True:
             try:
                 result = future.result()
                 break
             except Exception as exc:  # noqa: BLE001 - a lost worker or a broken pool fails this line only
-                again = pool.retry(job, exc)
+                again = pool.retry(job, exc) if job is not None else None
                 if again is None:
                     message = " ".join(f"{type(exc).__name__}: {exc}".split())
-                    result = Result(job.id, "failed", error=f"the worker running this line was lost ({message})")
+                    result = Result(line.id, "failed", error=f"the worker running this line was lost ({message})")
                     break
                 future = again
-        if job.id in written:  # never happens with unique ids and one future a line; guarded all the same
+        if line.id in written:  # never happens with unique ids and one future a line; guarded all the same
             duplicates += 1
             return
-        written.add(job.id)
-        folder = out / job.id
+        written.add(line.id)
+        folder = out / line.id
         try:
-            if result.status == "ok":
+            if result.status == "ok" and job is not None:
                 write_line(folder, job.hash, result.files)
             else:
                 clear(folder)
         except OSError as exc:  # a full disk or a folder in the way fails this line, not the run
-            result = Result(job.id, "failed", duration=result.duration, seconds=result.seconds,
+            result = Result(line.id, "failed", duration=result.duration, seconds=result.seconds,
                             error=f"cannot write {folder}: {exc.strerror or exc}")
         report.add(_entry(line, result.status, result))
         bar.update(1)
@@ -159,18 +167,16 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
 
     interrupted = False
     try:
-        for line in read_lines(manifest):
+        for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
             try:
                 job = make_job(line, config, environment)
-            except OSError as exc:  # a file removed since validation
-                report.add({**_entry(line, "failed"), "error": f"cannot read {exc.filename}: {exc.strerror or exc}"})
-                bar.update(1)
+            except OSError as exc:  # a file removed since validation: this line fails, in its place
+                lost: Future = Future()
+                lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))
+                pending.append((line, None, lost))
                 continue
-            if resume and is_current(out / line.id, job.hash):
-                report.add(_entry(line, "skipped"))
-                bar.update(1)
-                continue
-            pending.append((line, job, pool.submit(job)))
+            skip = resume and is_current(out / line.id, job.hash)
+            pending.append((line, job, None if skip else pool.submit(job)))
             while len(pending) >= window:
                 finish()
         while pending:

@@ -47,6 +47,27 @@ def batch(manifest: Path, out: Path, *args: str) -> tuple[float, dict]:
     return seconds, json.loads((out / "report.json").read_text())["summary"]
 
 
+def _spin(n: int = 3_000_000) -> None:
+    x = 0
+    for i in range(n):
+        x += i
+
+
+def machine_speedup(jobs: int) -> float:
+    """What the machine gives right now: throughput of ``jobs`` pure-Python spinners over one (ideal: ``jobs``)."""
+    import multiprocessing
+
+    t = time.perf_counter()
+    _spin()
+    one = time.perf_counter() - t
+    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
+        pool.map(_spin, [1000] * jobs)  # started
+        t = time.perf_counter()
+        pool.map(_spin, [3_000_000] * jobs)
+        many = time.perf_counter() - t
+    return jobs * one / many
+
+
 def speedup(name: str, manifest: Path, tmp: Path, jobs: int, repeat: int) -> None:
     """Best of ``repeat`` interleaved runs each (a shared machine's load comes and goes), whole CLI runs."""
     t1 = tn = float("inf")
@@ -57,7 +78,8 @@ def speedup(name: str, manifest: Path, tmp: Path, jobs: int, repeat: int) -> Non
         tn = min(tn, t)
     print(f"{name}: {s1['lines']} lines, {s1['speech_seconds']:.0f} s of speech, best of {repeat}: --jobs 1 "
           f"{t1:.1f} s, --jobs {jobs} {tn:.1f} s → speed-up {t1 / tn:.2f}x ({sn['lines'] / tn:.1f} lines/s; "
-          f"load average now {os.getloadavg()[0]:.1f})", flush=True)
+          f"load average now {os.getloadavg()[0]:.1f}; the machine's own {jobs}-process speed-up now "
+          f"{machine_speedup(jobs):.2f}x)", flush=True)
 
 
 def main() -> None:

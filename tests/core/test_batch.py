@@ -111,7 +111,7 @@ def test_resume_redoes_only_what_changed(script, tmp_path):
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
     (out / "c" / "speech.wav").write_bytes(before["c/speech.wav"][:100])  # a write cut short by a kill
     assert main(run + ["--resume"]) == 0
-    assert statuses() == {"a": "skipped", "b": "ok", "c": "ok"}
+    assert list(statuses().items()) == [("a", "skipped"), ("b", "ok"), ("c", "ok")]  # in manifest order
     assert (out / "c" / "speech.wav").read_bytes() == before["c/speech.wav"]
     assert main(run + ["--resume", "--rate", "200"]) == 0      # other settings: every line again
     assert set(statuses().values()) == {"ok"}
@@ -244,3 +244,14 @@ def test_a_run_killed_midway_resumes_to_the_same_bytes(tmp_path):
     assert {i for i, s in statuses.items() if s == "skipped"} == stamped  # … and only complete lines trusted
     assert main(["batch", str(manifest), "--out", str(tmp_path / "clean"), "--jobs", "1", "--no-progress"]) == 0
     assert read_tree(out) == read_tree(tmp_path / "clean")     # no temp file or half-written file left
+
+
+def test_a_file_gone_since_validation_fails_its_line_only(tmp_path):
+    from expressive_speech.core.batch.runner import InlinePool, run_batch
+
+    (tmp_path / "m.csv").write_text("id,text,audio\na,Hello,\nb,Hello,gone.wav\nc,Bye,\n")
+    config = BatchConfig({"backend": "silent"})
+    _, summary = run_batch(tmp_path / "m.csv", tmp_path / "o", config, InlinePool(), 3, progress=False)
+    lines = json.loads((tmp_path / "o" / "report.json").read_text())["lines"]
+    assert [(e["id"], e["status"]) for e in lines] == [("a", "ok"), ("b", "failed"), ("c", "ok")]
+    assert "gone.wav" in lines[1]["error"] and summary["failed"] == 1
