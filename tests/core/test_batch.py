@@ -255,3 +255,33 @@ def test_a_file_gone_since_validation_fails_its_line_only(tmp_path):
     lines = json.loads((tmp_path / "o" / "report.json").read_text())["lines"]
     assert [(e["id"], e["status"]) for e in lines] == [("a", "ok"), ("b", "failed"), ("c", "ok")]
     assert "gone.wav" in lines[1]["error"] and summary["failed"] == 1
+
+
+def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
+    import signal
+    import time
+
+    psutil = pytest.importorskip("psutil", reason="psutil (a dask[distributed] dependency) finds the worker")
+    manifest = tmp_path / "m.jsonl"
+    manifest.write_text("".join(json.dumps({"id": f"w{n:02d}", "text": "<sad>We walked along the river for hours, "
+                                            f"talking about everything and nothing, line {n}."}) + "\n"
+                                for n in range(16)))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "expressive_speech", "batch", str(manifest), "--out", str(out),
+                             "--jobs", "2", "--no-progress"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    killed = None
+    deadline = time.monotonic() + 120
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
+                   if p.ppid() != proc.pid and p.is_running()]  # forked by the forkserver (or spawned)
+        if workers and list(out.glob("*/" + STAMP)):
+            workers[0].send_signal(signal.SIGKILL)
+            killed = len(list(out.glob("*/" + STAMP)))
+        time.sleep(0.02)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert killed is not None and killed < 16, "the batch ended before a worker could be killed"
+    assert proc.returncode == 0, stderr
+    lines = json.loads((out / "report.json").read_text())["lines"]
+    assert [e["id"] for e in lines] == [f"w{n:02d}" for n in range(16)] and {e["status"] for e in lines} == {"ok"}
