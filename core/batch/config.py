@@ -104,6 +104,11 @@ class LineChecker:
             self.rules.coarticulation.without(base.disabled_rules)
         self._voices: dict[str, str | None] = {}
         self._rigs: dict[str, str | None] = {}
+        from .. import SpeechError
+
+        for option, why in (("--voice", self.voice_problem(base.voice, False)), ("--rig", self.rig_problem(base.rig))):
+            if why is not None:  # an option's problem is said once, not on every line
+                raise SpeechError(f"{option}: {why}")
 
     def __call__(self, line: Line) -> list[tuple[str, str]]:
         from .. import SpeechError, parse

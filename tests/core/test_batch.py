@@ -169,6 +169,12 @@ def test_bad_manifests_are_clear_errors_before_any_work(tmp_path, name, content,
     assert not (tmp_path / "out").exists()
 
 
+def test_a_bad_option_is_said_once(tmp_path):
+    (tmp_path / "m.csv").write_text("id,text\na,hi\nb,there\n")
+    r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--rig", "nope", "--dry-run")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--rig: " in r.stderr and "'nope'" in r.stderr
+
+
 def test_every_problem_listed_and_dry_run_only_validates(tmp_path):
     manifest = tmp_path / "m.csv"
     manifest.write_text("id,text,voice\na,hi,vulcan\nb,fine,\nc,<hapy>x,\n")
