@@ -94,7 +94,7 @@ class LineChecker:
     """The up-front checks of one line against the core: voice, rig, fps, tags (each distinct value once)."""
 
     def __init__(self, config: BatchConfig):
-        from .. import RuleBook, Settings
+        from .. import RuleBook, Settings, SpeechError
 
         self.config = config
         self.rules = RuleBook.load(config.rules_dir) if config.rules_dir else RuleBook.load()
@@ -102,10 +102,8 @@ class LineChecker:
         base.animation.validate()
         if base.disabled_rules:
             self.rules.coarticulation.without(base.disabled_rules)
-        self._voices: dict[str, str | None] = {}
+        self._voices: dict[tuple[str, bool], str | None] = {}
         self._rigs: dict[str, str | None] = {}
-        from .. import SpeechError
-
         for option, why in (("--voice", self.voice_problem(base.voice, False)), ("--rig", self.rig_problem(base.rig))):
             if why is not None:  # an option's problem is said once, not on every line
                 raise SpeechError(f"{option}: {why}")
@@ -121,7 +119,7 @@ class LineChecker:
         if (why := self.rig_problem(values.get("rig", "facegen"))) is not None:
             problems.append(("rig", why))
         if line.fps is not None:
-            from .. import SettingsError, Settings
+            from .. import Settings, SettingsError
 
             try:
                 Settings.make(**values).animation.validate()
@@ -135,9 +133,9 @@ class LineChecker:
         return problems
 
     def voice_problem(self, voice: str, recording: bool) -> str | None:
-        if voice not in self._voices:
-            self._voices[voice] = _voice_problem(voice, recording)
-        return self._voices[voice]
+        if (voice, recording) not in self._voices:
+            self._voices[voice, recording] = _voice_problem(voice, recording)
+        return self._voices[voice, recording]
 
     def rig_problem(self, rig: str) -> str | None:
         if rig not in self._rigs:
