@@ -190,13 +190,15 @@ def test_every_problem_listed_and_dry_run_only_validates(tmp_path):
 
 
 def test_silent_lines_and_rig_and_fps_columns(tmp_path):
-    (tmp_path / "m.csv").write_text("id,text,rig,fps\na,Hello there,arkit,30\nb,Hello there,,\n")
+    (tmp_path / "m.csv").write_text("id,text,rig,fps,language,comment\na,Hello there,arkit,30,,first\n"
+                                    "b,Hello there,,,,\nc,Bonjour,,,fr,the language is the voice\n")
     assert main(["batch", str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--silent", "--jobs", "1",
                  "--no-progress"]) == 0
     a = json.loads((tmp_path / "o" / "a" / "animation.json").read_text())
     b = json.loads((tmp_path / "o" / "b" / "animation.json").read_text())
     assert a["fps"] == 30 and b["fps"] == 24 and a["rig"] != b["rig"] and a["audio"] is None
     assert not (tmp_path / "o" / "a" / "speech.wav").exists()
+    assert json.loads((tmp_path / "o" / "c" / "animation.json").read_text())["voice"] == "fr" and b["voice"] == "en-us"
 
 
 def test_an_unwritable_line_folder_fails_that_line_only(tmp_path):
