@@ -101,11 +101,8 @@ WHEELS: list[tuple[str, str, tuple[str, ...] | None]] = [
     ("cffi", "2.1.1", None),
     ("pycparser", "3.12", None),
     # English forced alignment of recordings: PocketSphinx with its US-English
-    # acoustic model and CMUdict inside the wheel (~29 MB each); it requires
-    # sounddevice (live audio only; the aligner never imports it), bundled to
-    # satisfy the requirement check
+    # acoustic model and CMUdict inside the wheel (~29 MB each)
     ("pocketsphinx", "5.1.1", None),
-    ("sounddevice", "0.5.6", None),
     # the OS voice
     ("pyttsx3", "2.99", None),
     ("comtypes", "1.4.17", ("windows-x64",)),
@@ -130,6 +127,9 @@ WHEELS: list[tuple[str, str, tuple[str, ...] | None]] = [
 # Requirements that are satisfied without a bundled wheel of that name.
 PROVIDED = {
     "numpy": "ships with Blender",
+    # pocketsphinx's requirement for its microphone class (AudioFile/Endpointer import it on use);
+    # the aligner reads files only and never imports it
+    "sounddevice": "never imported",
 }
 SUBSTITUTED = {
     # requirement name -> bundled distributions standing in for it
