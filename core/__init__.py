@@ -45,6 +45,13 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".timings_io", name) for name in ("read_timings", "script_for")},
     "write_timings": (".timings_io", "write_timings"),
     "write_outputs": (".export", "write_outputs"),
+    # batch manifests (one format, one validation: the CLI's batch and Blender's `speak --batch`)
+    "ManifestError": (".batch.manifest", "ManifestError"),
+    "ManifestLine": (".batch.manifest", "Line"),
+    "read_manifest": (".batch.manifest", "read_lines"),
+    "validate_manifest": (".batch.manifest", "validate"),
+    "BatchConfig": (".batch.config", "BatchConfig"),
+    "ManifestChecker": (".batch.config", "LineChecker"),
     # a cached utterance as text (live re-animation keeps it in the .blend)
     "dump_utterance": (".utterance_io", "dumps"),
     "load_utterance": (".utterance_io", "loads"),
@@ -88,6 +95,12 @@ if TYPE_CHECKING:  # static tools see the same names
                            reperform, speak)
     from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,
                       detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
+    from .batch.config import BatchConfig
+    from .batch.config import LineChecker as ManifestChecker
+    from .batch.manifest import Line as ManifestLine
+    from .batch.manifest import ManifestError
+    from .batch.manifest import read_lines as read_manifest
+    from .batch.manifest import validate as validate_manifest
     from .export import write_outputs
     from .rulefile import PRESETS_DIR, RULES_DIR
     from .script import EMOTIONS, Script, parse
