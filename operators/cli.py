@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="answer phrases (one a line, from stdin) with the agent's replies, each spoken after the last")
     p.add_argument("--chat-file", help="--chat, reading the phrases from a UTF-8 file instead of stdin")
     p.add_argument("--agent", help="agent rules file for --chat (default: rules/agent.toml)")
+    from . import batch  # issue 15: a whole dialogue script (operators/batch.py)
+
+    batch.add_arguments(p)
     return p
 
 
@@ -64,6 +67,10 @@ def _one_line(text: str) -> str:
 
 def run(argv: list[str], context=None) -> int:
     """The whole headless job; prints one line per result or error, returns the exit status."""
+    from . import batch
+
+    if batch.wants_batch(argv):  # its own exit codes (operators/batch.py)
+        return batch.run(argv, build_parser, context or bpy.context)
     try:
         args = build_parser().parse_args(argv)
         return _run(args, context or bpy.context)
