@@ -81,7 +81,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-if TYPE_CHECKING:  # static tools see the same names
+if TYPE_CHECKING:  # static tools see the same names (not the batch ones: core.batch imports this package back)
     from . import half_shapes, obj_morphs, rulesets
     from .agent import Agent, AgentRules, AgentState, Turn, load_agent
     from .align import CONFIDENCE_THRESHOLD
@@ -95,12 +95,6 @@ if TYPE_CHECKING:  # static tools see the same names
                            reperform, speak)
     from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,
                       detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
-    from .batch.config import BatchConfig
-    from .batch.config import LineChecker as ManifestChecker
-    from .batch.manifest import Line as ManifestLine
-    from .batch.manifest import ManifestError
-    from .batch.manifest import read_lines as read_manifest
-    from .batch.manifest import validate as validate_manifest
     from .export import write_outputs
     from .rulefile import PRESETS_DIR, RULES_DIR
     from .script import EMOTIONS, Script, parse
