@@ -86,6 +86,9 @@ def test_a_bad_manifest_writes_nothing(two_faces, capsys, tmp_path):
     (line,) = err.strip().splitlines()
     assert "line 4 (id c1), column 'character'" in line and "Carl" in line
     assert not out.exists() and not strips("Anna") and not two_faces.timeline_markers
+    rows = [ROWS[0], {"id": "b1", "character": "Bob", "text": "Hi", "voice": "vulcan"}]
+    rc, _, err = speak(capsys, "--batch", manifest(tmp_path, rows), "--silent", "--output", out)
+    assert rc == 2 and "line 2 (id b1), column 'voice'" in err and "vulcan" in err
     rc, _, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--silent")
     assert rc == 2 and "--output" in err
     rc, _, err = speak(capsys, "--bake", "--output", out)
