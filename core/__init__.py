@@ -45,6 +45,13 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".timings_io", name) for name in ("read_timings", "script_for")},
     "write_timings": (".timings_io", "write_timings"),
     "write_outputs": (".export", "write_outputs"),
+    # batch manifests (one format, one validation: the CLI's batch and Blender's `speak --batch`)
+    "ManifestError": (".batch.manifest", "ManifestError"),
+    "ManifestLine": (".batch.manifest", "Line"),
+    "read_manifest": (".batch.manifest", "read_lines"),
+    "validate_manifest": (".batch.manifest", "validate"),
+    "BatchConfig": (".batch.config", "BatchConfig"),
+    "ManifestChecker": (".batch.config", "LineChecker"),
     # a cached utterance as text (live re-animation keeps it in the .blend)
     "dump_utterance": (".utterance_io", "dumps"),
     "load_utterance": (".utterance_io", "loads"),
@@ -74,7 +81,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-if TYPE_CHECKING:  # static tools see the same names
+if TYPE_CHECKING:  # static tools see the same names (not the batch ones: core.batch imports this package back)
     from . import half_shapes, obj_morphs, rulesets
     from .agent import Agent, AgentRules, AgentState, Turn, load_agent
     from .align import CONFIDENCE_THRESHOLD
