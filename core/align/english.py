@@ -7,14 +7,14 @@ import numpy as np
 from ..errors import AudioError, SpeechError
 from ..phonemes import PhoneSet
 from ..script import Script
+from .confidence import line_warnings, word_confidence
 from .sphinx import Segment, first_pass
 
-# a word's acoustic score per frame (PocketSphinx log base 1.0001) this far below the line's median is listed
-# as likely off; confidence 1 at the median, 0 this far below it
-CONF_SPAN = 4000.0
 # s: longer recordings keep the eSpeak-reference aligner (chunked, measured at ≥ 50× real time and < 1 GB for an
 # hour); PocketSphinx aligns a file in one piece, not yet measured beyond a few minutes
 MAX_SECONDS = 120.0
+NO_PATH = ("the transcript may not match the audio: PocketSphinx's model of English speech found no way to say "
+           "it in this recording (timed by the eSpeak-reference aligner instead); check the text")
 
 
 def _ipa_of(phoneset: PhoneSet) -> dict[str, str]:
@@ -25,21 +25,10 @@ def _ipa_of(phoneset: PhoneSet) -> dict[str, str]:
     return out
 
 
-def _confidence(script: Script, scores: dict[int, float]) -> list[float]:
-    if not scores:
-        return [0.0] * len(script.words)
-    med = float(np.median(list(scores.values())))
-    out = []
-    for i in range(len(script.words)):
-        s = scores.get(i)
-        out.append(1.0 if s is None else float(np.clip(1.0 + (s - med) / CONF_SPAN, 0.0, 1.0)))
-    return out
-
-
 def align_english(samples: np.ndarray, sample_rate: int, script: Script, phoneset: PhoneSet, *,
                   backend: str = "recording", voice: str = "", threshold: float = 0.25):
-    """Mono audio + transcript → Utterance (phones with word indices, words with confidence); None when
-    PocketSphinx finds no alignment or the file is longer than MAX_SECONDS (the caller then uses the
+    """Mono audio + transcript → Utterance (phones with word indices, words with confidence, warnings); None
+    when PocketSphinx finds no alignment or the file is longer than MAX_SECONDS (the caller then uses the
     eSpeak-reference aligner)."""
     from ..utterance import Phone, Utterance, word_timings
 
@@ -54,19 +43,13 @@ def align_english(samples: np.ndarray, sample_rate: int, script: Script, phonese
     result = first_pass(samples, sample_rate, script, phoneset)
     if result is None:
         return None
-    segs, scores = result
-    segs = refine(samples, sample_rate, segs)
+    segs = refine(samples, sample_rate, result.segments)
     ipa = _ipa_of(phoneset)
     phones = tuple(Phone(s.phone, "" if s.phone == "sil" else ipa.get(s.phone, s.phone), float(s.start),
                          float(s.end), s.word, None) for s in segs)
-    conf = _confidence(script, scores)
+    conf = word_confidence(len(script.words), result.scores)
     words = word_timings(script, phones, conf)
-    warnings = []
-    low = [w for w in words if w.confidence is not None and w.confidence < threshold]
-    if low:
-        listed = ", ".join(f"{w.text!r} at {w.start:.2f} s ({w.confidence:.2f})" for w in low[:12])
-        more = f" and {len(low) - 12} more" if len(low) > 12 else ""
-        warnings.append(f"{len(low)} word(s) aligned with low confidence: {listed}{more}")
+    warnings = line_warnings(words, conf, result, duration, threshold)
     pauses = tuple((p.start, p.end) for p in phones if p.phone == "sil")
     return Utterance(script.text, samples, sample_rate, duration, phones, words, pauses, voice, 0, 0, backend,
                      tuple(warnings))

@@ -44,6 +44,16 @@ class Segment:
     word: int | None
 
 
+@dataclass(frozen=True)
+class FirstPass:
+    """PocketSphinx's alignment: contiguous segments, each aligned word's acoustic score per frame and the
+    stretches it filled with silence (start, end, score per frame); scores in log base 1.0001, ≤ 0."""
+
+    segments: list[Segment]
+    scores: dict[int, float]
+    silences: list[tuple[float, float, float]]
+
+
 def available() -> bool:
     """True when PocketSphinx and its bundled English model can be imported."""
     try:
@@ -178,9 +188,9 @@ def _run(dec, data: bytes) -> None:
 
 def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: PhoneSet,
                variants: dict[str, list[tuple[str, ...]]] | None = None
-               ) -> tuple[list[Segment], dict[int, float]] | None:
-    """PocketSphinx's forced alignment of the script's words: contiguous segments over the whole audio and each
-    aligned word's acoustic score per frame (log base 1.0001). None when the decoder finds no path.
+               ) -> FirstPass | None:
+    """PocketSphinx's forced alignment of the script's words over the whole audio. None when the decoder finds
+    no path (a transcript with more to say than the audio holds, or nothing like it).
 
     ``variants``: pronunciations to offer for a token instead of the dictionary's."""
     toks = tokens(script)
@@ -211,6 +221,7 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
             return None
         segs: list[Segment] = []
         scores: dict[int, list[float]] = {}
+        silences: list[tuple[float, float, float]] = []
         k = 0
         for entry in alignment:
             name = re.sub(r"\(\d+\)$", "", entry.name)
@@ -221,13 +232,18 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
                 s[0] += entry.score
                 s[1] += entry.duration
                 k += 1
+            elif entry.duration > 0:
+                a = min(max(entry.start * FRAME - PAD + OFFSET, 0.0), duration)
+                b = min(max((entry.start + entry.duration) * FRAME - PAD + OFFSET, 0.0), duration)
+                if b > a:
+                    silences.append((a, b, entry.score / entry.duration))
             for ph in entry:
                 lab = "sil" if word is None else ph.name.lower()
                 a, b = ph.start * FRAME - PAD + OFFSET, (ph.start + ph.duration) * FRAME - PAD + OFFSET
                 segs.append(Segment(lab, min(max(a, 0.0), duration), min(max(b, 0.0), duration), word))
         if k != len(kept):
             return None
-    return _contiguous(segs, duration), {w: s / max(n, 1.0) for w, (s, n) in scores.items()}
+    return FirstPass(_contiguous(segs, duration), {w: s / max(n, 1.0) for w, (s, n) in scores.items()}, silences)
 
 
 def _contiguous(segs: list[Segment], duration: float) -> list[Segment]:

@@ -44,16 +44,26 @@ def align_recording(script: Script, phoneset: PhoneSet, samples: np.ndarray, sam
         language = REFERENCE_VOICE
     from ..align import sphinx
 
+    no_path = False
     if sphinx.handles(language):  # English: PocketSphinx's model of human speech first (None: no path found)
-        from ..align.english import align_english
+        from ..align.english import MAX_SECONDS, align_english
 
         utt = align_english(samples, sample_rate, script, phoneset, backend=backend, voice=voice,
-                            threshold=0.25 if threshold is None else threshold)
+                            threshold=CONFIDENCE_THRESHOLD if threshold is None else threshold)
         if utt is not None:
             return utt
-    return align_transcript(samples, sample_rate, script, phoneset, backend=backend, voice=voice,
-                            threshold=CONFIDENCE_THRESHOLD if threshold is None else threshold,
-                            reference_voice=language)
+        no_path = samples.size / sample_rate <= MAX_SECONDS
+    utt = align_transcript(samples, sample_rate, script, phoneset, backend=backend, voice=voice,
+                           threshold=CONFIDENCE_THRESHOLD if threshold is None else threshold,
+                           reference_voice=language)
+    if no_path and not any("may not match" in w for w in utt.warnings):
+        # on human speech PocketSphinx found a path for every correct transcript and none for most wrong ones
+        from dataclasses import replace
+
+        from ..align.english import NO_PATH
+
+        utt = replace(utt, warnings=(NO_PATH,) + utt.warnings)
+    return utt
 
 
 def synthesize(script: Script, phoneset: PhoneSet, audio: str | Path, *, threshold: float | None = None,

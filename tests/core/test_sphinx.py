@@ -52,7 +52,8 @@ def test_tokens_and_pronunciations():
 @needs_sphinx
 def test_an_english_recording_is_aligned_by_pocketsphinx(take):
     script = parse(LINE)
-    segs, scores = sphinx.first_pass(take.samples, take.sample_rate, script, load_phoneset())
+    fp = sphinx.first_pass(take.samples, take.sample_rate, script, load_phoneset())
+    segs, scores = fp.segments, fp.scores
     assert segs[0].start == 0.0 and segs[-1].end == pytest.approx(take.duration, abs=1e-6)
     assert all(a.end == pytest.approx(b.start) for a, b in zip(segs, segs[1:]))
     assert sorted(scores) == list(range(len(script.words)))
