@@ -11,9 +11,12 @@ from .sphinx import FirstPass
 # 1 + score / CONF_SPAN: below 0.25 is a score under -70 per frame. On correct human transcripts 7 % of word
 # onsets are > 50 ms off; of the words under -70 half are (few are flagged: 4 of 642)
 CONF_SPAN = 93.0
-# the line's score per frame over its speech span (words and the pauses between them): correct human lines
-# −9 … −25 (worst of 80), another sentence's text −43 … −83, a line missing a clause mostly under −25
-MISMATCH_SCORE = -25.0
+# the line's score per frame over its speech span (words and the pauses between them) this far below its
+# median word's says part of the audio is forced onto words that do not say it (a dropped clause stretches its
+# neighbours): correct human lines −6.2 at worst of 80, dropped clauses mostly −8 … −60; eSpeak's voices ±5
+STRETCHED = -8.0
+# … or this low in itself (correct human lines −9 … −25, eSpeak's voices −26 … −31, another sentence −43 …)
+MISMATCH_SCORE = -40.0
 # a stretch the aligner filled with silence scoring below this per frame is speech (real pauses: −1 … −12;
 # speech left out of the transcript: −30 … −150) …
 SPEECH_IN_SILENCE = -30.0
@@ -76,7 +79,9 @@ def line_warnings(words, conf: list[float], fp: FirstPass, duration: float, thre
     out: list[str] = []
     low = [(w, c) for w, c in zip(words, conf) if c < threshold]
     gaps = uncovered(fp)
-    if line_score(fp) < MISMATCH_SCORE or gaps:
+    score = line_score(fp)
+    median = float(np.median(list(fp.scores.values()))) if fp.scores else 0.0
+    if score < MISMATCH_SCORE or score - median < STRETCHED or gaps:
         out.append(f"the transcript may not match the audio: {len(low)} of {len(words)} words aligned "
                    f"with low confidence (below {threshold:g}); check the text")
         if gaps:

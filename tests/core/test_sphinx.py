@@ -79,3 +79,46 @@ def test_a_breath_before_the_first_word_does_not_pull_it_early(take):
     truth = lead.size / sr + take.words[0].start
     assert abs(utt.words[0].start - truth) < 0.05, (utt.words[0], truth)
     assert abs(utt.words[1].start - (lead.size / sr + take.words[1].start)) < 0.05
+
+
+OTHER = "Six spoons of fresh snow peas, five thick slabs of blue cheese, and maybe a snack for her brother Bob."
+
+
+@needs_sphinx
+@pytest.mark.parametrize("text, wrong", [
+    (LINE, False),
+    (OTHER, True),                                                     # another sentence
+    ("Please call Stella, and ask her to bring these things.", True),  # a dropped clause
+    (LINE + " We also need a small plastic snake and a big toy frog.", True),  # an added clause
+])
+def test_a_wrong_transcript_says_it_may_not_match(take, text, wrong):
+    utt = align_recording(parse(text), load_phoneset(), take.samples, take.sample_rate, language="en-us")
+    says = [w for w in utt.warnings if w.startswith("the transcript may not match the audio")]
+    assert bool(says) == wrong, utt.warnings
+    assert len(utt.words) == len(parse(text).words)
+
+
+@needs_sphinx
+def test_a_long_recording_with_a_two_word_transcript_says_where_the_rest_is():
+    """52 s of speech, two words typed: the warning says the transcript covers only part and where the rest is."""
+    from expressive_speech.core.align.confidence import uncovered  # noqa: F401  (the module under test)
+
+    rules = RuleBook.load()
+    parts, sr = [], 0
+    for k in range(12):
+        _, u = speak((LINE, OTHER)[k % 2], Settings(voice="en-us", rate=165), rules)
+        parts += [u.samples, np.zeros(int(0.4 * u.sample_rate), np.float32)]
+        sr = u.sample_rate
+        if sum(p.size for p in parts) / sr > 52:
+            break
+    audio = np.concatenate(parts)
+    duration = audio.size / sr
+    utt = align_recording(parse("Please call"), load_phoneset(), audio, sr, language="en-us")
+    cover = [w for w in utt.warnings if w.startswith("the transcript covers only part of the audio")]
+    assert cover, utt.warnings
+    import re
+
+    ranges = [(float(a), float(b)) for a, b in re.findall(r"(\d+\.\d+)–(\d+\.\d+) s", cover[0])]
+    assert sum(b - a for a, b in ranges) > 0.8 * duration, cover
+    assert all(0.0 <= a < b <= duration + 0.01 for a, b in ranges)
+    assert ranges[-1][1] > duration - 1.0   # the speech after the last typed word is named
