@@ -4,6 +4,7 @@ Floors are what the aligner reaches, with a little margin; issue 11's targets ar
 
 import pytest
 
+from . import human_confidence
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
 # (tune floor, check floor) — issue 11 target in the comment
@@ -50,3 +51,25 @@ def test_far_better_than_spreading_the_words_evenly(report, group):
     ours, naive = report[group], report[f"{group}-naive"]
     assert ours["onset_median_ms"] < naive["onset_median_ms"] / 3
     assert ours["viseme_agreement"] > naive["viseme_agreement"] + 0.2
+
+
+@pytest.fixture(scope="module")
+def confidence():
+    if not (DATA / "MANIFEST.tsv").exists():
+        pytest.skip(f"the human-speech set is not at {DATA} (its licence keeps it out of the repository)")
+    rep = human_confidence.run("all")
+    print(human_confidence.format_report(rep))
+    return rep
+
+
+@pytest.mark.parametrize("group", ["tune", "check"])
+def test_confidence_is_calibrated_on_human_speech(confidence, group):
+    """Issue 11: on correct transcripts at most 1 line in 40 says 'may not match'; ≥ 90 % of wrong ones do
+    (reached: none of 80 correct, 100 / 98 / 100 % of wrong); words listed as low-confidence are few and mostly off."""
+    r = confidence[group]
+    assert r["rates"]["correct"] <= 1 / 40, r["rates"]
+    for kind in ("another sentence", "dropped clause", "added clause"):
+        assert r["rates"][kind] >= 0.90, (kind, r["rates"])
+    assert r["listed"] <= 0.02 * r["words"], r
+    if r["listed"] >= 3:
+        assert r["precision"] >= 0.3, r
