@@ -1,6 +1,7 @@
-"""Alignment speed and memory: a 10-minute recording (× real time) and peak RSS of a 1-hour one, in a subprocess.
+"""Alignment speed and memory: a 3-second English line warm (PocketSphinx path, start-up excluded), a 10-minute
+recording (× real time) and peak RSS of a 1-hour one, in a subprocess.
 
-    python tests/bench/bench_align.py [--minutes 10] [--memory-minutes 60]
+    python tests/bench/bench_align.py [--minutes 10] [--memory-minutes 60] [--line-only]
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ sys.path.insert(0, str(ROOT / "tests" / "eval"))
 
 from eval_align import TEXTS  # noqa: E402
 
-from expressive_speech.core import RuleBook, parse  # noqa: E402
+from expressive_speech.core import RuleBook, Settings, parse, speak  # noqa: E402
 from expressive_speech.core.speech import espeak  # noqa: E402
 
 # VmHWM, not ru_maxrss: on Linux ru_maxrss carries the parent's peak over fork + exec
@@ -80,11 +81,49 @@ def make_recording(folder: Path, minutes: float, voice: str = "en-us+f3", rate: 
     return wav, txt
 
 
+def bench_line(rules: RuleBook) -> None:
+    """A ~3 s English line through align_recording, warm: best of 5 after one run; start-up pieces apart."""
+    from expressive_speech.core.speech.recording import align_recording
+
+    from expressive_speech.core.align import sphinx
+
+    if not sphinx.available():
+        print("pocketsphinx is not installed: no English first pass to time")
+        return
+    text = "Please call Stella, and ask her to bring these things."
+    _, take = speak(text, Settings(voice="en-us+f3", rate=170), rules)
+    script = parse(text)
+    t0 = time.perf_counter()
+    sphinx.lookup("please")
+    t1 = time.perf_counter()
+    sphinx._decoder()
+    t2 = time.perf_counter()
+    align_recording(script, rules.phoneset, take.samples, take.sample_rate, language="en-us")
+    t3 = time.perf_counter()
+    best = float("inf")
+    for _ in range(5):
+        a = time.perf_counter()
+        align_recording(script, rules.phoneset, take.samples, take.sample_rate, language="en-us")
+        best = min(best, time.perf_counter() - a)
+    fp = float("inf")
+    for _ in range(3):
+        a = time.perf_counter()
+        sphinx.first_pass(take.samples, take.sample_rate, script, rules.phoneset)
+        fp = min(fp, time.perf_counter() - a)
+    print(f"{take.duration:.1f} s English line: start-up CMUdict {t1 - t0:.3f} s, PocketSphinx model {t2 - t1:.3f} s, "
+          f"first alignment {t3 - t2:.3f} s; warm {best:.3f} s (of which PocketSphinx's two passes {fp:.3f} s) "
+          f"→ {take.duration / best:.0f} × real time")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--minutes", type=float, default=10.0)
     p.add_argument("--memory-minutes", type=float, default=60.0)
+    p.add_argument("--line-only", action="store_true", help="only the warm 3-second English line")
     args = p.parse_args(argv)
+    bench_line(RuleBook.load())
+    if args.line_only:
+        return 0
     folder = Path(tempfile.mkdtemp(prefix="es-bench-audio-"))
     try:
         from expressive_speech.core.align import align_transcript, features, reference

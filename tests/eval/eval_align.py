@@ -25,9 +25,10 @@ import numpy as np
 if __package__ in (None, ""):  # run as a script: make the repository importable as expressive_speech
     import os
     import tempfile
+    import zlib
 
     root = Path(__file__).resolve().parents[2]
-    link = Path(tempfile.gettempdir()) / "es-eval-pkg"
+    link = Path(tempfile.gettempdir()) / f"es-eval-pkg-{zlib.crc32(str(root).encode()):08x}"
     link.mkdir(exist_ok=True)
     if not (link / "expressive_speech").exists():
         os.symlink(root, link / "expressive_speech", target_is_directory=True)

@@ -21,9 +21,10 @@ import numpy as np
 
 if __package__ in (None, ""):  # run as a script: make the repository importable as expressive_speech
     import tempfile
+    import zlib
 
     _root = Path(__file__).resolve().parents[2]
-    _link = Path(tempfile.gettempdir()) / "es-eval-pkg-human"
+    _link = Path(tempfile.gettempdir()) / f"es-eval-pkg-human-{zlib.crc32(str(_root).encode()):08x}"
     _link.mkdir(exist_ok=True)
     if not (_link / "expressive_speech").exists():
         os.symlink(_root, _link / "expressive_speech", target_is_directory=True)
