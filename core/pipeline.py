@@ -10,6 +10,7 @@ from .coarticulation import RuleSet, coarticulate, load_rules
 from .errors import BackendError, TagError
 from .expressions import ExpressionRules, load_expressions
 from .phonemes import PhoneSet, load_phoneset
+from .prosody import ProsodyRules, load_prosody
 from .rig import RigPreset, load_rig
 from .script import Script, parse
 from .speech import BACKENDS, synthesize
@@ -27,10 +28,11 @@ class RuleBook:
     visemes: VisemeMap
     coarticulation: RuleSet
     expressions: ExpressionRules
+    prosody: ProsodyRules | None = None  # None: the shipped rules/prosody.toml
 
     @classmethod
     def load(cls, folder: str | Path | None = None) -> "RuleBook":
-        """The rule files of ``folder`` (phonemes/visemes/coarticulation/expressions.toml); default: shipped."""
+        """The rule files of ``folder`` (phonemes/visemes/coarticulation/expressions/prosody.toml); default: shipped."""
         def path(name: str) -> Path | None:
             if folder is None:
                 return None
@@ -39,10 +41,18 @@ class RuleBook:
 
         phoneset = load_phoneset(path("phonemes.toml"))
         return cls(phoneset, load_visemes(phoneset, path("visemes.toml")), load_rules(phoneset, path("coarticulation.toml")),
-                   load_expressions(phoneset, path("expressions.toml")))
+                   load_expressions(phoneset, path("expressions.toml")), load_prosody(path("prosody.toml")))
 
 
 _default_rules: RuleBook | None = None
+_default_prosody: ProsodyRules | None = None
+
+
+def default_prosody() -> ProsodyRules:
+    global _default_prosody
+    if _default_prosody is None:
+        _default_prosody = load_prosody()
+    return _default_prosody
 
 
 def default_rules() -> RuleBook:
@@ -62,6 +72,7 @@ class Settings:
     pitch: int = 50          # 0–100, 50 = the voice's own
     rig: str = "facegen"
     coarticulation: bool = True
+    prosody: bool = True     # each emotion's voice (rules/prosody.toml); off: every word in the voice's own
     disabled_rules: tuple[str, ...] = ()
     animation: AnimationSettings = field(default_factory=AnimationSettings)
     audio: str | None = None     # a recording to align the text to (backend "recording")
@@ -125,7 +136,8 @@ def speak(text: str, settings: Settings | None = None, rules: RuleBook | None = 
         raise BackendError(f"unknown speech backend {settings.backend!r}; expected one of {', '.join(BACKENDS)}")
     utterance = synthesize(script, rules.phoneset, backend=settings.source, voice=settings.voice,
                            rate=settings.rate, pitch=settings.pitch, progress=progress, audio=settings.audio,
-                           timings=settings.timings, timings_fps=settings.timings_fps)
+                           timings=settings.timings, timings_fps=settings.timings_fps,
+                           prosody=(rules.prosody or default_prosody()) if settings.prosody else None)
     return script, utterance
 
 
@@ -155,13 +167,16 @@ def perform(text: str, settings: Settings | None = None, rules: RuleBook | None 
     return animate(script, utterance, settings, rules)
 
 
+def _voice_settings(s: Settings) -> tuple:
+    """What the speech depends on: a change of any of these needs new speech, not re-animation."""
+    return s.backend, s.voice, s.rate, s.pitch, s.audio, s.timings, s.prosody
+
+
 def reperform(performance: Performance, settings: Settings | None = None, rules: RuleBook | None = None,
               rig: RigPreset | None = None) -> Performance:
     """Re-run stages 3–8 of a performance with new settings or rules, from its cached utterance."""
     settings = settings or performance.settings
-    if (settings.backend, settings.voice, settings.rate, settings.pitch, settings.audio, settings.timings) != (
-            performance.settings.backend, performance.settings.voice, performance.settings.rate,
-            performance.settings.pitch, performance.settings.audio, performance.settings.timings):
+    if _voice_settings(settings) != _voice_settings(performance.settings):
         raise SettingsError("voice settings changed: speak the line again (reperform only re-animates)")
     if rig is None and settings.rig == performance.settings.rig:
         rig = performance.rig

@@ -15,8 +15,11 @@ BACKENDS = ("espeak", "silent", "system", "recording", "timings")
 
 def synthesize(script: Script, phoneset: PhoneSet, *, backend: str = "espeak", voice: str = "en-us",
                rate: int = 175, pitch: int = 50, progress=None, audio: str | Path | None = None,
-               timings: str | Path | None = None, timings_fps: float = 24.0) -> Utterance:
+               timings: str | Path | None = None, timings_fps: float = 24.0, prosody=None) -> Utterance:
     """Run a backend on the script's plain text; ``progress(fraction) -> False`` cancels (espeak).
+
+    ``prosody`` (ProsodyRules): each emotion's voice, per word for espeak, rate and volume per line for system
+    voices; a recording keeps the actor's own voice.
 
     ``system``: an OS voice (``system:<name>``) aligned; ``recording``: the ``audio`` file aligned to the
     script; ``timings``: a TextGrid / Rhubarb / Moho file read as it is (``audio`` optional, kept as sound).
@@ -26,7 +29,8 @@ def synthesize(script: Script, phoneset: PhoneSet, *, backend: str = "espeak", v
     if backend == "espeak":
         from . import espeak
 
-        return espeak.speak(script, phoneset, voice=voice, rate=rate, pitch=pitch, progress=progress)
+        return espeak.speak(script, phoneset, voice=voice, rate=rate, pitch=pitch, progress=progress,
+                            prosody=prosody)
     if backend == "silent":
         from . import silent
 
@@ -34,7 +38,7 @@ def synthesize(script: Script, phoneset: PhoneSet, *, backend: str = "espeak", v
     if backend == "system":
         from . import system
 
-        return system.synthesize(script, phoneset, voice=voice, rate=rate, pitch=pitch)
+        return system.synthesize(script, phoneset, voice=voice, rate=rate, pitch=pitch, prosody=prosody)
     if backend == "recording":
         from . import recording
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import BackendError, Cancelled
 from ..phonemes import PhoneSet
+from ..prosody import ProsodyRules, needs_ssml, to_ssml, word_prosody
 from ..script import Script
 from ..utterance import TimedSymbol, Utterance, build_utterance
 
@@ -24,6 +25,7 @@ AUDIO_OUTPUT_SYNCHRONOUS = 0x02
 INITIALIZE_PHONEME_EVENTS = 0x0001
 INITIALIZE_PHONEME_IPA = 0x0002
 CHARS_UTF8 = 1
+SSML = 0x10  # espeakSSML: the text is SSML (<prosody> per word)
 POS_CHARACTER = 1
 EVENT_LIST_TERMINATED, EVENT_WORD, EVENT_PHONEME = 0, 1, 7
 # espeak_PARAMETER ids and the engine's defaults; all are set before every utterance so
@@ -178,7 +180,7 @@ class _Engine:
         """A language code (``en-gb``, ``fr``), voice name or identifier, optionally ``+variant`` → identifier."""
         return match_voice(self.voices(), voice)[0]
 
-    def synthesize(self, text: str, voice: str, rate: int, pitch: int, progress=None) -> RawSpeech:
+    def synthesize(self, text: str, voice: str, rate: int, pitch: int, progress=None, ssml: bool = False) -> RawSpeech:
         if not MIN_RATE <= rate <= MAX_RATE:
             raise BackendError(f"rate {rate} words per minute is outside eSpeak's range {MIN_RATE}–{MAX_RATE}")
         if not 0 <= pitch <= 100:
@@ -193,7 +195,7 @@ class _Engine:
         self._chunks, self._events = [], []
         self._progress, self._length, self._cancelled = progress, max(len(text), 1), False
         try:
-            err = lib.espeak_Synth(data, len(data), 0, POS_CHARACTER, 0, CHARS_UTF8, None, None)
+            err = lib.espeak_Synth(data, len(data), 0, POS_CHARACTER, 0, CHARS_UTF8 | (SSML if ssml else 0), None, None)
             lib.espeak_Synchronize()
             chunks, events = self._chunks, self._events
         finally:
@@ -255,13 +257,28 @@ def _private_dir() -> str:
 
 
 def synthesize(text: str, voice: str = "en-us", rate: int = DEFAULT_RATE, pitch: int = DEFAULT_PITCH,
-               progress=None) -> RawSpeech:
-    """Speak ``text`` with the bundled engine; returns samples and the phoneme events.
+               progress=None, ssml: bool = False) -> RawSpeech:
+    """Speak ``text`` (SSML with ``ssml``) with the bundled engine; returns samples and the phoneme events.
 
     ``progress(fraction)`` is called as synthesis advances; returning False cancels.
     """
     with _lock, _Engine() as engine:
-        return engine.synthesize(text, voice, int(rate), int(pitch), progress)
+        return engine.synthesize(text, voice, int(rate), int(pitch), progress, ssml)
+
+
+def synthesize_script(script: Script, voice: str = "en-us", rate: int = DEFAULT_RATE, pitch: int = DEFAULT_PITCH,
+                      progress=None, prosody: ProsodyRules | None = None) -> RawSpeech:
+    """The script's plain text spoken, each word with its emotion's prosody (as SSML) when ``prosody`` is given;
+    event positions index ``script.text``. A line without prosody goes to the engine as plain text."""
+    changes = word_prosody(script, prosody) if prosody is not None else []
+    if not needs_ssml(changes):
+        return synthesize(script.text, voice, rate, pitch, progress)
+    ssml, origin = to_ssml(script.text, script.words, changes)
+    raw = synthesize(ssml, voice, rate, pitch, progress, ssml=True)
+    end = len(script.text)
+    events = tuple(PhonemeEvent(ev.sample, ev.ipa, origin[ev.char] if ev.char < len(origin) else end)
+                   for ev in raw.events)
+    return RawSpeech(raw.samples, raw.sample_rate, events, raw.pcm)
 
 
 def timed_symbols(raw: RawSpeech, *, offset: int = 0, char_offset: int = 0) -> list[TimedSymbol]:
@@ -274,9 +291,10 @@ def timed_symbols(raw: RawSpeech, *, offset: int = 0, char_offset: int = 0) -> l
 
 
 def speak(script: Script, phoneset: PhoneSet, *, voice: str = "en-us", rate: int = DEFAULT_RATE,
-          pitch: int = DEFAULT_PITCH, progress=None) -> Utterance:
-    """The espeak backend: the script's plain text spoken by the bundled engine, timed by its own events."""
-    raw = synthesize(script.text, voice, rate, pitch, progress)
+          pitch: int = DEFAULT_PITCH, progress=None, prosody: ProsodyRules | None = None) -> Utterance:
+    """The espeak backend: the script's plain text spoken by the bundled engine (with ``prosody``, each word in its
+    emotion's voice), timed by its own events."""
+    raw = synthesize_script(script, voice, rate, pitch, progress, prosody)
     sr, n = raw.sample_rate, raw.samples.size
     return build_utterance(script, timed_symbols(raw), phoneset, samples=raw.samples, sample_rate=sr,
                            duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak", pcm=raw.pcm)

@@ -16,10 +16,12 @@ from pathlib import Path
 
 from ..errors import AudioError, BackendError
 from ..phonemes import PhoneSet
+from ..prosody import ProsodyRules, line_prosody, word_prosody
 from ..script import Script
 
 PREFIX = "system:"
 HINT = "use the bundled voice instead (backend 'espeak', e.g. --voice en-us)"
+MIN_RATE, MAX_RATE = 80, 450
 _lock = threading.Lock()  # pyttsx3 drives one process-wide engine: one utterance at a time
 _engine = None
 
@@ -98,8 +100,11 @@ def resolve_voice(voice: str) -> str | None:
         return _resolve_unlocked(_get_engine(), voice)
 
 
-def render(text: str, voice: str = PREFIX, rate: int = 175, pitch: int = 50, timeout: float = 600.0) -> Path:
-    """Speak ``text`` with an OS voice into a temporary audio file (WAV, or AIFF on macOS); caller deletes it."""
+def render(text: str, voice: str = PREFIX, rate: int = 175, pitch: int = 50, timeout: float = 600.0,
+           volume: float = 1.0) -> Path:
+    """Speak ``text`` with an OS voice into a temporary audio file (WAV, or AIFF on macOS); caller deletes it.
+
+    ``volume``: pyttsx3's 0–1 (1 = the voice's full loudness)."""
     folder = Path(tempfile.mkdtemp(prefix="expressive-speech-system-"))
     target = folder / "speech.wav"
     with _lock:
@@ -111,6 +116,8 @@ def render(text: str, voice: str = PREFIX, rate: int = 175, pitch: int = 50, tim
                 if vid is not None:
                     engine.setProperty("voice", vid)
                 engine.setProperty("rate", int(rate))
+                with contextlib.suppress(Exception):
+                    engine.setProperty("volume", float(volume))
                 with contextlib.suppress(Exception):
                     engine.setProperty("pitch", int(pitch))
                 # exactly one save per runAndWait, and no say() after it: pyttsx3 would write only the
@@ -165,14 +172,26 @@ def _wait_for_file(folder: Path, timeout: float) -> Path | None:
     return last[0] if last[0] is not None and last[1] > 44 else None
 
 
-def synthesize(script: Script, phoneset: PhoneSet, *, voice: str = PREFIX, rate: int = 175, pitch: int = 50):
+def line_voice(script: Script, rate: int, prosody: ProsodyRules | None) -> tuple[int, float]:
+    """The rate and pyttsx3 volume for the whole line: what an OS voice offers of the emotions' prosody (its
+    words' mean change; pyttsx3 cannot go louder than the voice's full volume)."""
+    if prosody is None:
+        return int(rate), 1.0
+    mean = line_prosody(word_prosody(script, prosody))
+    return (min(max(int(round(rate * (1 + mean.rate / 100))), MIN_RATE), MAX_RATE),
+            min(max(1 + mean.volume / 100, 0.0), 1.0))
+
+
+def synthesize(script: Script, phoneset: PhoneSet, *, voice: str = PREFIX, rate: int = 175, pitch: int = 50,
+               prosody: ProsodyRules | None = None):
     """The system backend: the OS voice speaks the script's text, the result is aligned like a recording."""
     from ..audio import read_audio
     from .recording import align_recording
 
-    if not 80 <= int(rate) <= 450:
+    if not MIN_RATE <= int(rate) <= MAX_RATE:
         raise BackendError(f"rate {rate} words per minute is outside 80–450")
-    path = render(script.text, voice, rate, pitch)
+    spoken_rate, volume = line_voice(script, rate, prosody)
+    path = render(script.text, voice, spoken_rate, pitch, volume=volume)
     try:
         samples, sr = read_audio(path)
     except AudioError as exc:
