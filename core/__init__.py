@@ -26,6 +26,7 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".coarticulation", name) for name in ("RuleSet", "coarticulate", "load_rules")},
     **{name: (".expressions", name) for name in ("EXPRESSIONS", "ExpressionRules", "load_expressions")},
     **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
+    **{name: (".prosody", name) for name in ("ProsodyRules", "load_prosody", "prosody_from_data")},
     **{name: (".script", name) for name in ("EMOTIONS", "Script", "parse")},
     **{name: (".visemes", name) for name in ("MouthTrack", "VisemeMap", "load_visemes", "mouth_track")},
     **{name: (".speech", name) for name in ("BACKENDS", "synthesize")},
@@ -84,6 +85,7 @@ if TYPE_CHECKING:  # static tools see the same names
     from .errors import AudioError, BackendError, Cancelled, RuleError, SpeechError, TagError
     from .expressions import EXPRESSIONS, ExpressionRules, load_expressions
     from .phonemes import PhoneSet, load_phoneset
+    from .prosody import ProsodyRules, load_prosody, prosody_from_data
     from .pipeline import (MAX_TEXT_CHARS, Performance, RuleBook, Settings, animate, default_rules, perform,
                            reperform, speak)
     from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,

@@ -47,6 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="emotion transition time in ms (default 250)")
     p.add_argument("--per-frame", action="store_true", help="one key per frame instead of sparse keys")
     p.add_argument("--blinks", action="store_true", help="natural blinks every 2–5 s on the rig's blink keys")
+    p.add_argument("--no-prosody", action="store_true",
+                   help="speak every word in the voice's own pitch, rate and volume (no emotional prosody)")
     p.add_argument("--no-coarticulation", action="store_true", help="switch every coarticulation rule off")
     p.add_argument("--disable-rule", action="append", default=[], metavar="NAME",
                    help="switch one coarticulation rule off (repeatable)")
@@ -124,7 +126,8 @@ def main(argv: list[str] | None = None) -> int:
             audio=str(args.audio) if args.audio else None, timings=str(args.timings) if args.timings else None,
             timings_fps=args.timings_fps,
             backend="silent" if args.silent else "espeak", voice=args.voice, rate=args.rate, pitch=args.pitch,
-            rig=args.rig, coarticulation=not args.no_coarticulation, disabled_rules=tuple(args.disable_rule),
+            rig=args.rig, coarticulation=not args.no_coarticulation, prosody=not args.no_prosody,
+            disabled_rules=tuple(args.disable_rule),
             fps=args.fps, strength=args.strength, min_hold=args.min_hold / 1000.0,
             anticipation=args.anticipation / 1000.0, emotion_ramp=args.emotion_ramp / 1000.0,
             per_frame=args.per_frame, blinks=args.blinks)
