@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", type=int, default=None, help="start frame (default: the scene's current frame)")
     p.add_argument("--markers", action="store_true", help="add a timeline marker per word")
     p.add_argument("--no-coarticulation", action="store_true", help="visemes only, no coarticulation rules")
+    p.add_argument("--no-prosody", action="store_true", help="every emotion in the voice's own pitch, rate and volume")
     sources.add_arguments(p)  # --audio, --timings, --system-voice (issue 6)
     p.add_argument("--output", help="save the .blend here (audio goes to a speech/ folder beside it)")
     p.add_argument("--render", help="write a Workbench preview video (.mp4, with the voice) of the line")

@@ -32,6 +32,8 @@ def voice_overrides(args) -> dict:
                                    ("rig", args.rig)) if v is not None}
     if args.no_coarticulation:
         overrides["coarticulation"] = False
+    if getattr(args, "no_prosody", False):
+        overrides["prosody"] = False
     return overrides
 
 

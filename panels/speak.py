@@ -74,6 +74,7 @@ class SPEECH_PT_voice(_SpeechPanel, bpy.types.Panel):
         layout.prop(props, "voice")
         layout.prop(props, "rate")
         layout.prop(props, "pitch")
+        layout.prop(props, "use_prosody")
 
 
 class SPEECH_PT_animation(_SpeechPanel, bpy.types.Panel):

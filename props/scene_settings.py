@@ -102,6 +102,9 @@ class SpeechSettings(bpy.types.PropertyGroup):
                                     description="eSpeak NG voice or language code (en-us, en-gb, es, fr, de …)")
     rate: bpy.props.IntProperty(name="Rate", default=175, min=80, max=450, description="Words per minute")
     pitch: bpy.props.IntProperty(name="Pitch", default=50, min=0, max=100, description="50 is the voice's own")
+    use_prosody: bpy.props.BoolProperty(name="Emotional Voice", default=True,
+                                        description="Each emotion's pitch, range, rate and volume (rules/prosody.toml); "
+                                                    "takes effect on the next Speak")
     use_current_frame: bpy.props.BoolProperty(name="At Current Frame", default=True,
                                               description="Start the line at the current frame")
     start_frame: bpy.props.IntProperty(name="Start Frame", default=1, description="Frame the line starts at")
