@@ -17,7 +17,7 @@ def rules():
 
 def test_phone_boundaries_are_the_engines_own_events_to_the_sample(rules):
     script, utt = speak(LINE, Settings(), rules)
-    raw = espeak.synthesize(script.text)
+    raw = espeak.synthesize_script(script, prosody=rules.prosody)  # the line's emotions as the engine spoke them
     sr = raw.sample_rate
     starts = [round(p.start * sr) for p in utt.phones]
     assert all(abs(p.start * sr - s) < 1e-6 for p, s in zip(utt.phones, starts)), "phone times are whole samples"
