@@ -1,4 +1,4 @@
-"""Emotional prosody: per-emotion pitch, range, rate and volume changes (rules/prosody.toml) → per-word eSpeak SSML."""
+"""Emotional prosody: per-emotion pitch, range, rate and volume (rules/prosody.toml) → per-word eSpeak SSML."""
 
 from __future__ import annotations
 

@@ -180,7 +180,8 @@ class _Engine:
         """A language code (``en-gb``, ``fr``), voice name or identifier, optionally ``+variant`` → identifier."""
         return match_voice(self.voices(), voice)[0]
 
-    def synthesize(self, text: str, voice: str, rate: int, pitch: int, progress=None, ssml: bool = False) -> RawSpeech:
+    def synthesize(self, text: str, voice: str, rate: int, pitch: int, progress=None,
+                   ssml: bool = False) -> RawSpeech:
         if not MIN_RATE <= rate <= MAX_RATE:
             raise BackendError(f"rate {rate} words per minute is outside eSpeak's range {MIN_RATE}–{MAX_RATE}")
         if not 0 <= pitch <= 100:
@@ -195,7 +196,8 @@ class _Engine:
         self._chunks, self._events = [], []
         self._progress, self._length, self._cancelled = progress, max(len(text), 1), False
         try:
-            err = lib.espeak_Synth(data, len(data), 0, POS_CHARACTER, 0, CHARS_UTF8 | (SSML if ssml else 0), None, None)
+            flags = CHARS_UTF8 | (SSML if ssml else 0)
+            err = lib.espeak_Synth(data, len(data), 0, POS_CHARACTER, 0, flags, None, None)
             lib.espeak_Synchronize()
             chunks, events = self._chunks, self._events
         finally:
