@@ -150,9 +150,16 @@ def to_ssml(text: str, words: tuple[Word, ...] | list[Word], prosody: list[Proso
             j += 1
         plain(cursor, words[i].start)
         if attrs:
+            # the element closes before the last word's trailing punctuation: a closing tag after a full stop
+            # starts a clause of its own, and eSpeak pauses 0.35 s there
+            last = words[j - 1]
+            cut = last.end
+            while cut > last.start and not text[cut - 1].isalnum():
+                cut -= 1
             markup(f"<prosody {attrs}>", words[i].start)
-            plain(words[i].start, words[j - 1].end)
-            markup("</prosody>", words[j - 1].end)
+            plain(words[i].start, cut)
+            markup("</prosody>", cut)
+            plain(cut, last.end)
         else:
             plain(words[i].start, words[j - 1].end)
         cursor = words[j - 1].end

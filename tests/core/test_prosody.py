@@ -97,6 +97,12 @@ def test_ssml_escapes_the_text_and_maps_back_to_it(rules):
         assert origin[at] == w.start
 
 
+def test_an_element_closes_before_the_sentence_end(rules):
+    script = parse("<sad>Oh no. <happy>Yes!")
+    ssml, _ = to_ssml(script.text, script.words, word_prosody(script, rules))
+    assert "no</prosody>." in ssml and ssml.endswith("Yes</prosody>!")
+
+
 def test_neutral_needs_no_ssml(rules):
     assert not needs_ssml(word_prosody(parse("<neutral>Hello <happy*0>there"), rules))
 
