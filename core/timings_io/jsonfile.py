@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from ..phonemes import PhoneSet
 from ..script import EMOTIONS
 from .rhubarb import rhubarb_timings
-from .timings import RHUBARB_SHAPES, Timings, TimingsError, phone_from_label, read_text
+from .timings import RHUBARB_SHAPES, Timings, TimingsError, check_time, phone_from_label, read_text
+
+_BAD = (KeyError, TypeError, ValueError, OverflowError, AttributeError)
 
 
 def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
@@ -19,6 +22,8 @@ def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise TimingsError(path, f"invalid JSON ({exc.msg})", exc.lineno) from None
+    except RecursionError:
+        raise TimingsError(path, "invalid JSON (nested too deeply)", 1) from None
     if not isinstance(doc, dict):
         raise TimingsError(path, "expected a JSON object with 'mouthCues' (Rhubarb) or 'phones' (animation.json)", 1)
 
@@ -30,6 +35,9 @@ def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
                 return 1
         return text.count("\n", 0, at) + 1
 
+    def seconds(value, line: int, what: str) -> float:
+        return check_time(path, float(value), line, what)  # NaN, Infinity, 1e999, 10**400 are no times
+
     if "mouthCues" in doc:
         cues = doc["mouthCues"]
         if not isinstance(cues, list):
@@ -37,8 +45,10 @@ def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
         spans = []
         for i, cue in enumerate(cues):
             try:
-                s, e, v = float(cue["start"]), float(cue["end"]), str(cue["value"]).upper()
-            except (KeyError, TypeError, ValueError):
+                at = line_of("mouthCues", i)
+                s, e = seconds(cue["start"], at, "start"), seconds(cue["end"], at, "end")
+                v = str(cue["value"]).upper()
+            except _BAD:
                 raise TimingsError(path, f"mouth cue {i + 1} needs numeric 'start', 'end' and a 'value'",
                                    line_of("mouthCues", i)) from None
             if v not in RHUBARB_SHAPES:
@@ -51,26 +61,41 @@ def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
         if not spans:
             raise TimingsError(path, "no mouth cues in the file")
         meta = doc.get("metadata") if isinstance(doc.get("metadata"), dict) else {}
-        duration = float(meta.get("duration", spans[-1][1]) or spans[-1][1])
+        try:
+            duration = seconds(meta.get("duration", spans[-1][1]) or spans[-1][1], 1, "duration")
+        except _BAD:
+            raise TimingsError(path, "'metadata.duration' must be a number of seconds", 1) from None
         return rhubarb_timings(spans, max(duration, spans[-1][1]), "rhubarb-json")
     if "phones" in doc:
         warnings: list[str] = []
         phones, words, emotions = [], [], []
+        for key in ("phones", "words"):
+            if not isinstance(doc.get(key) or [], list):
+                raise TimingsError(path, f"'{key}' must be a list", line_of(key, -1))
         for i, p in enumerate(doc.get("phones") or []):
             try:
+                at = line_of("phones", i)
                 pid = phoneset.canonical(str(p["phone"])) or phone_from_label(str(p["phone"]), phoneset, warnings)[0]
-                phones.append((pid, str(p.get("ipa", "")), float(p["start"]), float(p["end"]), None))
-            except (KeyError, TypeError, ValueError):
+                phones.append((pid, str(p.get("ipa", "")), seconds(p["start"], at, "start"),
+                               seconds(p["end"], at, "end"), None))
+            except _BAD:
                 raise TimingsError(path, f"phone {i + 1} needs 'phone', 'start' and 'end'",
                                    line_of("phones", i)) from None
         for i, w in enumerate(doc.get("words") or []):
             try:
-                words.append((str(w["text"]), float(w["start"]), float(w["end"])))
+                at = line_of("words", i)
+                words.append((str(w["text"]), seconds(w["start"], at, "start"), seconds(w["end"], at, "end")))
                 emotion = str(w.get("emotion", "neutral"))
-                emotions.append((emotion if emotion in EMOTIONS else "neutral", float(w.get("weight", 0.0))))
-            except (KeyError, TypeError, ValueError):
+                weight = float(w.get("weight", 0.0))
+                if not math.isfinite(weight):
+                    raise ValueError(weight)
+                emotions.append((emotion if emotion in EMOTIONS else "neutral", weight))
+            except _BAD:
                 raise TimingsError(path, f"word {i + 1} needs 'text', 'start' and 'end'",
                                    line_of("words", i)) from None
-        duration = float(doc.get("duration") or (phones[-1][3] if phones else 0.0))
+        try:
+            duration = seconds(doc.get("duration") or (phones[-1][3] if phones else 0.0), 1, "duration")
+        except _BAD:
+            raise TimingsError(path, "'duration' must be a number of seconds", 1) from None
         return Timings(words, phones, duration, "json", warnings, emotions)
     raise TimingsError(path, "expected 'mouthCues' (Rhubarb) or 'phones' (animation.json)", 1)

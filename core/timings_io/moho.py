@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .timings import MOHO_PHONES, Timings, TimingsError, read_text
+from .timings import MAX_SECONDS, MOHO_PHONES, Timings, TimingsError, read_text
 
 
 def read_moho(path: str | Path, fps: float = 24.0) -> Timings:
@@ -22,6 +22,8 @@ def read_moho(path: str | Path, fps: float = 24.0) -> Timings:
         parts = line.split()
         if len(parts) != 2 or not re.fullmatch(r"-?\d+", parts[0]):
             raise TimingsError(path, f"expected '<frame> <phoneme>', found {line.strip()!r}", n)
+        if len(parts[0]) > 12 or (int(parts[0]) - 1) / fps > MAX_SECONDS:  # frames up to 1 count as 0 s
+            raise TimingsError(path, f"frame {parts[0][:20]} is past {MAX_SECONDS:g} s at {fps:g} fps", n)
         name = lower.get(parts[1].lower())
         if name is None:
             raise TimingsError(path, f"unknown phoneme {parts[1]!r}; expected one of {', '.join(MOHO_PHONES)}", n)

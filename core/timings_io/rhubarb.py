@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .timings import RHUBARB_SHAPES, Timings, TimingsError, read_text
+from .timings import RHUBARB_SHAPES, Timings, TimingsError, check_time, read_text
 
 
 def read_rhubarb_tsv(path: str | Path) -> Timings:
@@ -21,6 +21,7 @@ def read_rhubarb_tsv(path: str | Path) -> Timings:
             t = float(parts[0])
         except ValueError:
             raise TimingsError(path, f"time {parts[0]!r} is not a number", n) from None
+        check_time(path, t, n)
         shape = parts[1].upper()
         if shape not in RHUBARB_SHAPES:
             raise TimingsError(path, f"unknown Rhubarb mouth shape {parts[1]!r}; expected A–H or X", n)

@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 from ..phonemes import PhoneSet
-from .timings import SILENCE_LABELS, Timings, TimingsError, phone_from_label, read_text
+from .timings import SILENCE_LABELS, Timings, TimingsError, check_count, check_time, phone_from_label, read_text
 
 _TOKEN = re.compile(r'"((?:[^"]|"")*)"|\[[^\]\n]*\]|(<[A-Za-z]+>)|([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)'
                     r'|([A-Za-z_][A-Za-z_?]*)|(\S)')
@@ -57,24 +57,28 @@ def read_textgrid(path: str | Path, phoneset: PhoneSet) -> Timings:
     cls, line = take(str, '"TextGrid"')
     if cls != "TextGrid":
         raise TimingsError(path, f"a Praat {cls!r} object, not a TextGrid", line)
-    xmin, _ = take(float, "xmin")
-    xmax, line = take(float, "xmax")
+    def take_time(what: str) -> tuple[float, int]:
+        value, line = take(float, what)
+        return check_time(path, value, line, what), line
+
+    xmin, _ = take_time("xmin")
+    xmax, line = take_time("xmax")
     flag, line = take(str, "<exists>")
     if flag == "<absent>":
         raise TimingsError(path, "the TextGrid has no tiers", line)
     ntiers, line = take(float, "the number of tiers")
     tiers: list[tuple[str, list[tuple[float, float, str, int]]]] = []
-    for _ in range(int(ntiers)):
+    for _ in range(check_count(path, ntiers, line, "the number of tiers", len(toks))):
         kind, kline = take(str, "a tier class")
         name, _ = take(str, "a tier name")
-        take(float, "tier xmin")
-        take(float, "tier xmax")
-        count, _ = take(float, "the number of intervals")
+        take_time("tier xmin")
+        take_time("tier xmax")
+        count, cline = take(float, "the number of intervals")
         items = []
-        for _ in range(int(count)):
+        for _ in range(check_count(path, count, cline, "the number of intervals", len(toks))):
             if kind == "IntervalTier":
-                a, aline = take(float, "interval xmin")
-                b, _ = take(float, "interval xmax")
+                a, aline = take_time("interval xmin")
+                b, _ = take_time("interval xmax")
                 label, _ = take(str, "interval text")
                 if b < a:
                     raise TimingsError(path, f"interval ends ({b:g}) before it starts ({a:g})", aline)
@@ -82,7 +86,7 @@ def read_textgrid(path: str | Path, phoneset: PhoneSet) -> Timings:
                     raise TimingsError(path, f"interval at {a:g} s overlaps the one before it", aline)
                 items.append((a, b, label, aline))
             elif kind == "TextTier":
-                take(float, "point time")
+                take_time("point time")
                 take(str, "point mark")
             else:
                 raise TimingsError(path, f"unknown tier class {kind!r}", kline)

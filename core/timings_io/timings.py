@@ -3,6 +3,7 @@ readers and writers."""
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,7 @@ TO_MOHO = {**{p: "AI" for p in ("aa", "ae", "ah", "ax", "ay", "aw")},
            **{p: "O" for p in ("ao", "ow", "oy")}, **{p: "U" for p in ("uw", "uh")},
            "w": "WQ", "m": "MBP", "b": "MBP", "p": "MBP", "f": "FV", "v": "FV", "l": "L", "sil": "rest"}
 PLACEHOLDER_WORD = "(speech)"
+MAX_SECONDS = 3600.0   # one hour: a time beyond it in a timing file is a typo, not a line of speech
 
 
 class TimingsError(SpeechError):
@@ -54,6 +56,22 @@ class Timings:
     kind: str
     warnings: list[str] = field(default_factory=list)
     emotions: list[tuple[str, float]] | None = None            # per word, from our own JSON
+
+
+def check_time(path: str | Path, value: float, line: int | None, what: str = "time") -> float:
+    """``value`` in seconds if it is finite and within 0 … MAX_SECONDS, else a TimingsError at ``line``."""
+    if not math.isfinite(value):
+        raise TimingsError(path, f"{what} {value!r} is not a finite number", line)
+    if value < 0.0 or value > MAX_SECONDS:
+        raise TimingsError(path, f"{what} {value:g} s is outside 0 … {MAX_SECONDS:g} s", line)
+    return float(value)
+
+
+def check_count(path: str | Path, value: float, line: int | None, what: str, limit: int) -> int:
+    """A count read from a file (tiers, intervals): a whole number from 0 to ``limit``, else a TimingsError."""
+    if not math.isfinite(value) or value != int(value) or not 0 <= value <= limit:
+        raise TimingsError(path, f"{what} {value!r} is not a whole number from 0 to {limit}", line)
+    return int(value)
 
 
 def read_text(path: Path) -> str:

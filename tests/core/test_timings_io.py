@@ -160,3 +160,29 @@ def test_unknown_extension_and_missing_file(rules, tmp_path):
     (tmp_path / "x.srt").write_text("1")
     with pytest.raises(T.TimingsError, match="unknown timing file type"):
         T.read_timings(tmp_path / "x.srt", rules.phoneset)
+
+
+# issue 12 item 9: absurd or non-finite times are one error with the file and line, never a traceback
+@pytest.mark.parametrize("name, content, needle", [
+    ("k.dat", "MohoSwitch1\n1 rest\n900000000 AI\n", "line 3: frame 900000000"),
+    ("l.dat", "MohoSwitch1\n1 rest\n" + "9" * 5000 + " AI\n", "line 3: frame 9999"),
+    ("m.TextGrid", MFA_SHORT.replace("\n0\n1.2\n<exists>", "\n0\n100000\n<exists>"), "line 5: xmax 100000"),
+    ("n.TextGrid", MFA_SHORT.replace('0.1\n0.6\n"hello"', '0.1\n1e999\n"hello"'), "line 17: interval xmax inf"),
+    ("o.TextGrid", MFA_SHORT.replace("<exists>\n2\n", "<exists>\n1e999\n"), "line 7: the number of tiers"),
+    ("p.tsv", "0.00\tX\nnan\tA\n", "line 2: time nan"),
+    ("q.tsv", "0.00\tX\ninf\tA\n", "line 2: time inf"),
+    ("r.tsv", "0.00\tX\n1e999\tA\n", "line 2: time inf"),
+    ("s.json", '{\n "mouthCues": [\n  {"start": 0, "end": NaN, "value": "A"}\n ]\n}', "line 3: end nan"),
+    ("t.json", '{\n "mouthCues": [\n  {"start": 0, "end": 1e999, "value": "A"}\n ]\n}', "line 3: end inf"),
+    ("u.json", '{"mouthCues": [{"start": 0, "end": 1' + "0" * 400 + ', "value": "A"}]}', "line 1"),
+    ("v.json", '{"mouthCues": [{"start": 0, "end": 1, "value": "A"}], "metadata": {"duration": "x"}}', "duration"),
+    ("w.json", '{"phones": 5}', "'phones' must be a list"),
+    ("x.json", '{"phones": [{"phone": "aa", "start": 0, "end": Infinity}]}', "line 1: end inf"),
+    ("y.json", "[" * 100000, "line 1"),
+])
+def test_absurd_times_are_one_error_with_the_line(rules, tmp_path, name, content, needle):
+    path = tmp_path / name
+    path.write_text(content)
+    with pytest.raises(T.TimingsError, match=needle.replace("(", r"\(")) as err:
+        T.load(path, rules.phoneset, text="hi")
+    assert name in str(err.value)
