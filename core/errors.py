@@ -11,10 +11,10 @@ class TagError(SpeechError):
     """A malformed emotion tag or an empty text, with the character position (0-based)."""
 
     def __init__(self, message: str, position: int, text: str = ""):
-        self.reason = message
+        self.reason = " ".join(message.split())  # one line even when the tag it quotes spans lines
         self.position = position
         self.text = text
-        super().__init__(f"{message} (at character {position + 1})")
+        super().__init__(f"{self.reason} (at character {position + 1})")
 
 
 class RuleError(SpeechError):

@@ -22,8 +22,9 @@ def read_json(path: str | Path, phoneset: PhoneSet) -> Timings:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise TimingsError(path, f"invalid JSON ({exc.msg})", exc.lineno) from None
-    except RecursionError:
-        raise TimingsError(path, "invalid JSON (nested too deeply)", 1) from None
+    except (RecursionError, ValueError) as exc:  # nested too deeply; an integer of more than 4300 digits
+        raise TimingsError(path, f"invalid JSON ({'nested too deeply' if isinstance(exc, RecursionError) else exc})",
+                           1) from None
     if not isinstance(doc, dict):
         raise TimingsError(path, "expected a JSON object with 'mouthCues' (Rhubarb) or 'phones' (animation.json)", 1)
 

@@ -179,6 +179,7 @@ def test_unknown_extension_and_missing_file(rules, tmp_path):
     ("w.json", '{"phones": 5}', "'phones' must be a list"),
     ("x.json", '{"phones": [{"phone": "aa", "start": 0, "end": Infinity}]}', "line 1: end inf"),
     ("y.json", "[" * 100000, "line 1"),
+    ("z.json", '{"mouthCues": [{"start": ' + "9" * 5000 + '}]}', "line 1: invalid JSON"),
 ])
 def test_absurd_times_are_one_error_with_the_line(rules, tmp_path, name, content, needle):
     path = tmp_path / name
