@@ -36,8 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-coarticulation", action="store_true", help="visemes only, no coarticulation rules")
     sources.add_arguments(p)  # --audio, --timings, --system-voice (issue 6)
     p.add_argument("--output", help="save the .blend here (audio goes to a speech/ folder beside it)")
-    p.add_argument("--render", help="write a Workbench preview video (.mp4, with the voice) of the line")
-    p.add_argument("--still", help="write a PNG still where the mouth is widest open")
+    p.add_argument("--render", help="write a Workbench preview video (.mp4, .mov or .mkv, with the voice) of the line")
+    p.add_argument("--still", help="write a still (.png, .jpg, .tif, .bmp) where the mouth is widest open")
     p.add_argument("--size", type=int, default=480, help="preview width and height in pixels (default 480)")
     # issue 5: the conversational agent (operators/chat.py)
     p.add_argument("--chat", action="store_true",
@@ -47,7 +47,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _writable_folder(path: str, what: str) -> str:
+def _writable_folder(path: str, what: str, extensions=None) -> str:
+    """Refuse an output path before the work: a folder, an unknown extension, an unwritable file or folder."""
+    if path.endswith(("/", os.sep)) or os.path.isdir(path):
+        raise core.SpeechError(f"{what} {path} is a folder; give a file name")
+    ext = os.path.splitext(path)[1].lower()
+    if extensions is not None and ext not in extensions:
+        raise core.SpeechError(f"cannot write {what} as {ext or 'a file without extension'!r} ({path}); "
+                               f"expected {', '.join(sorted(extensions))}")
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise core.SpeechError(f"cannot write {what} {path}: the file is not writable")
     folder = os.path.dirname(os.path.abspath(path)) or "."
     try:
         os.makedirs(folder, exist_ok=True)
@@ -58,8 +67,23 @@ def _writable_folder(path: str, what: str) -> str:
     return folder
 
 
+def check_outputs(args) -> None:
+    """Every output of the job (--output, --render, --still) is a writable file of a known type, before the work."""
+    from . import blender_api as api
+
+    for path, what, extensions in ((args.output, "the .blend", {".blend"}),
+                                   (args.render, "the video", set(api.VIDEO_FORMATS)),
+                                   (args.still, "the still", set(api.STILL_FORMATS))):
+        if path:
+            _writable_folder(path, what, extensions)
+
+
 def _one_line(text: str) -> str:
-    return " ".join(str(text).split()) or "unknown error"
+    """One line, without the 'Error:' prefix Blender puts on operator errors (ours says 'speak: error:')."""
+    line = " ".join(str(text).split())
+    while line.lower().startswith("error:"):
+        line = line[len("error:"):].lstrip()
+    return line or "unknown error"
 
 
 def run(argv: list[str], context=None) -> int:
@@ -96,9 +120,7 @@ def _run(args, context) -> int:
     text = _read_text(args, props)
     if args.size < 16 or args.size > 4096:
         raise core.SpeechError(f"--size {args.size}: expected 16–4096 pixels")
-    for path, what in ((args.output, "the .blend"), (args.render, "the video"), (args.still, "the still")):
-        if path:
-            _writable_folder(path, what)
+    check_outputs(args)
     if args.chat or args.chat_file:
         from .chat import headless_chat
 

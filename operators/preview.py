@@ -86,7 +86,7 @@ def _workbench(scene: bpy.types.Scene, size: int) -> None:
 
 def render_video(scene: bpy.types.Scene, obj: bpy.types.Object, path: str, frame_start: int, frame_end: int,
                  size: int = 480) -> str:
-    """Render frames [frame_start, frame_end] with the sequencer's audio to an MP4."""
+    """Render frames [frame_start, frame_end] with the sequencer's audio to a video (.mp4, .mov, .mkv)."""
     frame_face(scene, obj)
     _workbench(scene, size)
     api.configure_video_output(scene, path, with_audio=api.audio_available())
@@ -97,12 +97,15 @@ def render_video(scene: bpy.types.Scene, obj: bpy.types.Object, path: str, frame
 
 
 def render_still(scene: bpy.types.Scene, obj: bpy.types.Object, path: str, frame: int, size: int = 480) -> str:
-    """Render one frame of the face to a PNG."""
+    """Render one frame of the face to an image in the format of the path's extension (PNG, JPEG …)."""
     frame_face(scene, obj)
     _workbench(scene, size)
     api.configure_still_output(scene, path)
-    image = scene.render.image_settings
-    image.color_mode, image.color_depth, image.compression = "RGB", "8", 100
     scene.frame_set(int(frame))
-    bpy.ops.render.render(write_still=True, scene=scene.name)
+    use_sequencer = scene.render.use_sequencer
+    scene.render.use_sequencer = False  # a picture strip anywhere in the sequencer would replace the 3D view
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        scene.render.use_sequencer = use_sequencer
     return path

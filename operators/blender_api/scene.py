@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 
 import bpy
@@ -43,17 +44,26 @@ def remove_markers(scene: bpy.types.Scene, prefix: str) -> int:
 # --- preview video ----------------------------------------------------------------------------------
 
 
+# container by extension → (ffmpeg format, video codec, audio codec)
+VIDEO_FORMATS = {".mp4": ("MPEG4", "H264", "AAC"), ".mov": ("QUICKTIME", "H264", "AAC"),
+                 ".mkv": ("MKV", "H264", "AAC")}
+# still image by extension → file_format
+STILL_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP", ".tif": "TIFF", ".tiff": "TIFF"}
+
+
 def configure_video_output(scene: bpy.types.Scene, filepath: str, with_audio: bool = True) -> None:
-    """Render to an H.264 MP4 (AAC audio from the sequencer); 5.x needs media_type set before file_format."""
+    """Render to H.264 in the container of the path's extension (.mp4, .mov, .mkv; AAC audio from the sequencer);
+    5.x needs media_type set before file_format."""
+    container, codec, audio = VIDEO_FORMATS[os.path.splitext(filepath)[1].lower()]
     image = scene.render.image_settings
     if "media_type" in image.bl_rna.properties:
         image.media_type = "VIDEO"
     image.file_format = "FFMPEG"
     ffmpeg = scene.render.ffmpeg
-    ffmpeg.format = "MPEG4"
-    ffmpeg.codec = "H264"
+    ffmpeg.format = container
+    ffmpeg.codec = codec
     ffmpeg.constant_rate_factor = "MEDIUM"
-    ffmpeg.audio_codec = "AAC" if with_audio else "NONE"
+    ffmpeg.audio_codec = audio if with_audio else "NONE"
     if with_audio:
         ffmpeg.audio_channels = "MONO"
         ffmpeg.audio_mixrate = 48000
@@ -62,9 +72,18 @@ def configure_video_output(scene: bpy.types.Scene, filepath: str, with_audio: bo
 
 
 def configure_still_output(scene: bpy.types.Scene, filepath: str) -> None:
+    """Write one image in the format of the path's extension (STILL_FORMATS), 8-bit RGB."""
     image = scene.render.image_settings
     if "media_type" in image.bl_rna.properties:
         image.media_type = "IMAGE"
-    image.file_format = "PNG"
+    image.file_format = STILL_FORMATS[os.path.splitext(filepath)[1].lower()]
+    image.color_mode = "RGB"
+    depths = image.bl_rna.properties["color_depth"].enum_items.keys()
+    if "8" in depths:
+        image.color_depth = "8"
+    if image.file_format == "PNG":
+        image.compression = 100
+    elif image.file_format == "JPEG":
+        image.quality = 90
     scene.render.use_file_extension = False
     scene.render.filepath = filepath

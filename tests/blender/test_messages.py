@@ -1,0 +1,183 @@
+"""Issue 12, "Wrong results" and "Messages": bad timing files, outputs checked before the work, file formats by
+extension, the still with sequencer strips, prefixed shape-key names, Bake in tweak mode, the rule table's names."""
+
+import bpy
+import numpy as np
+import pytest
+
+from expressive_speech.operators import blender_api as api
+from expressive_speech.operators import cli, speaking
+from expressive_speech.operators.demo_head import build_demo_head
+
+TEXTGRID = '''File type = "ooTextFile"
+Object class = "TextGrid"
+
+xmin = 0
+xmax = 0.6
+tiers? <exists>
+size = 1
+item []:
+    item [1]:
+        class = "IntervalTier"
+        name = "phones"
+        xmin = 0
+        xmax = 0.6
+        intervals: size = 3
+        intervals [1]:
+            xmin = 0
+            xmax = 0.2
+            text = "HH"
+        intervals [2]:
+            xmin = 0.2
+            xmax = 0.4
+            text = "AY1"
+        intervals [3]:
+            xmin = 0.4
+            xmax = 0.6
+            text = ""
+'''
+
+ABSURD = {  # file name → (content, what the one error line names)
+    "far.dat": ("MohoSwitch1\n1 rest\n900000000 AI\n", "line 3"),
+    "long.TextGrid": (TEXTGRID.replace("xmax = 0.6\ntiers?", "xmax = 100000\ntiers?"), "line 5"),
+    "nan.tsv": ("0.00\tX\nnan\tA\n0.5\tX\n", "line 2"),
+    "inf.TextGrid": (TEXTGRID.replace("xmax = 0.4\n", "xmax = 1e999\n"), "line 21"),
+    "inf.json": ('{\n "mouthCues": [\n  {"start": 0, "end": Infinity, "value": "A"}\n ]\n}\n', "line 3"),
+}
+
+
+def _run(capsys, *argv):
+    rc = cli.run(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _strips(scene):
+    sed = scene.sequence_editor
+    return list(api._strips(scene)) if sed is not None else []
+
+
+def _state():
+    scene = bpy.context.scene
+    return {"objects": sorted(o.name for o in bpy.data.objects), "actions": sorted(a.name for a in bpy.data.actions),
+            "sounds": len(bpy.data.sounds), "strips": sorted(s.name for s in _strips(scene)),
+            "frames": (scene.frame_start, scene.frame_end), "markers": len(scene.timeline_markers)}
+
+
+def _one_error(rc, err, *needles):
+    assert rc == 1
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("speak: error: "), err
+    assert "Traceback" not in err and "internal error" not in err and "Error: Error" not in err, err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+# --- item 9: absurd times in timing files ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", sorted(ABSURD))
+def test_cli_refuses_absurd_timing_files(addon, capsys, tmp_path, name):
+    content, where = ABSURD[name]
+    path = tmp_path / name
+    path.write_text(content, encoding="utf-8")
+    build_demo_head(bpy.context, "Face")
+    before = _state()
+    rc, out, err = _run(capsys, "--timings", str(path), "--text", "hi")
+    _one_error(rc, err, name, where)
+    assert _state() == before
+
+
+@pytest.mark.parametrize("name", sorted(ABSURD))
+def test_speak_refuses_absurd_timing_files(head, tmp_path, name):
+    content, where = ABSURD[name]
+    path = tmp_path / name
+    path.write_text(content, encoding="utf-8")
+    props = bpy.context.scene.expressive_speech
+    props.source, props.timings_file, props.text = "TIMINGS", str(path), "hi"
+    before = _state()
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.speech.speak()
+    message = str(err.value).strip()
+    assert name in message and where in message and "\n" not in message, message
+    assert "finite" in message or "outside" in message or "past" in message, message
+    assert _state() == before
+
+
+# --- item 14: outputs are checked before the work; no doubled prefix -------------------------------------
+
+
+@pytest.mark.parametrize("flag", ["--output", "--still", "--render"])
+def test_an_output_that_is_a_folder_is_refused_first(addon, capsys, tmp_path, flag):
+    before = _state()
+    rc, out, err = _run(capsys, "--demo-head", "--text", "Hi", flag, str(tmp_path))
+    _one_error(rc, err, "is a folder")
+    rc, out, err = _run(capsys, "--demo-head", "--text", "Hi", flag, str(tmp_path) + "/")
+    _one_error(rc, err, "is a folder")
+    assert out == "" and _state() == before  # nothing spoken, not even the demo head
+
+
+def test_blender_errors_lose_their_own_error_prefix(addon, capsys, tmp_path, monkeypatch):
+    from expressive_speech.operators import cli as cli_module
+
+    def refuse(path):
+        raise RuntimeError("Error: Cannot save blend file, disk full\n")
+
+    monkeypatch.setattr(cli_module, "save_blend", refuse)
+    rc, out, err = _run(capsys, "--demo-head", "--text", "Hi", "--output", str(tmp_path / "out.blend"))
+    assert _one_error(rc, err) == "speak: error: Cannot save blend file, disk full"
+
+
+# --- item 16: the file format follows the extension, or the extension is refused --------------------------
+
+
+@pytest.mark.parametrize("flag, name", [("--still", "x.gif"), ("--still", "x"), ("--render", "x.avi"),
+                                        ("--render", "x.png"), ("--output", "x.txt")])
+def test_unknown_output_extensions_are_refused_first(addon, capsys, tmp_path, flag, name):
+    before = _state()
+    rc, out, err = _run(capsys, "--demo-head", "--text", "Hi", flag, str(tmp_path / name))
+    line = _one_error(rc, err, name)
+    assert "expected" in line
+    assert out == "" and _state() == before
+
+
+def test_still_and_video_follow_the_extension(addon, capsys, tmp_path):
+    jpg, tif, mkv = tmp_path / "still.jpg", tmp_path / "still.TIF", tmp_path / "line.mkv"
+    rc, out, err = _run(capsys, "--demo-head", "--text", "Hi", "--size", "64", "--still", str(jpg))
+    assert rc == 0, err
+    assert jpg.read_bytes()[:3] == b"\xff\xd8\xff"  # JPEG, not PNG data
+    rc, out, err = _run(capsys, "--text", "Hi", "--size", "64", "--still", str(tif), "--render", str(mkv))
+    assert rc == 0, err
+    assert tif.read_bytes()[:4] in (b"II*\x00", b"MM\x00*")
+    assert mkv.read_bytes()[:4] == b"\x1a\x45\xdf\xa3"  # Matroska's EBML header, not an MP4
+
+
+# --- item 7: the still with picture strips in the sequencer --------------------------------------------------
+
+
+def _pixels(path, size):
+    image = bpy.data.images.load(str(path))
+    try:
+        px = np.empty(size * size * 4, np.float32)
+        image.pixels.foreach_get(px)
+        return px.reshape(size, size, 4)[..., :3].copy()
+    finally:
+        bpy.data.images.remove(image)
+
+
+def test_still_shows_the_face_when_the_sequencer_holds_a_picture_strip(addon, capsys, tmp_path):
+    scene = bpy.context.scene
+    build_demo_head(bpy.context, "Face")
+    strips = api._strips(scene, create=True)
+    color = strips.new_effect(name="Title card", type="COLOR", channel=5, frame_start=400,
+                              **({"length": 10} if bpy.app.version >= (5, 0, 0) else {"frame_end": 410}))
+    color.color = (1.0, 0.0, 0.0)
+    still = tmp_path / "still.png"
+    rc, out, err = _run(capsys, "--text", "Hello", "--start", "1", "--size", "64", "--still", str(still))
+    assert rc == 0, err
+    rgb = _pixels(still, 64)
+    assert rgb.max() > 0.2 and rgb.std() > 0.05, "the still is black: the sequencer's picture replaced the 3D view"
+    assert np.abs(rgb[24:40, 24:40] - rgb[0, 0]).max() > 0.1  # a face in the middle
+    assert scene.render.use_sequencer  # the user's setting is left as it was
+    assert [s.name for s in _strips(scene) if s.type == "COLOR"] == ["Title card"]
