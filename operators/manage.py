@@ -50,6 +50,9 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Actio
     if key is None or key.animation_data is None or not speaking.our_actions(obj):
         raise speaking.TargetError(f"'{obj.name}' has no spoken lines to bake")
     anim = key.animation_data
+    if anim.use_tweak_mode:  # the active action is then the tweaked strip's: pushing it down is not the fix
+        raise speaking.TargetError(f"the NLA of '{obj.name}' is in tweak mode: leave tweak mode (Tab in the NLA "
+                                   "editor) before baking")
     if anim.action is not None and not anim.action.get(BAKED_PROP):
         raise speaking.TargetError(
             f"'{obj.name}' shape keys already have an active action ('{anim.action.name}'); push it down to "

@@ -181,3 +181,21 @@ def test_still_shows_the_face_when_the_sequencer_holds_a_picture_strip(addon, ca
     assert np.abs(rgb[24:40, 24:40] - rgb[0, 0]).max() > 0.1  # a face in the middle
     assert scene.render.use_sequencer  # the user's setting is left as it was
     assert [s.name for s in _strips(scene) if s.type == "COLOR"] == ["Title card"]
+
+
+# --- item 13: Bake in NLA tweak mode ------------------------------------------------------------------------
+
+
+def test_bake_in_tweak_mode_says_to_leave_it(head):
+    assert bpy.ops.speech.speak(text="Hello there") == {"FINISHED"}
+    anim = head.data.shape_keys.animation_data
+    anim.nla_tracks.active = anim.nla_tracks[0]
+    anim.nla_tracks[0].strips[0].select = True
+    anim.use_tweak_mode = True
+    assert anim.use_tweak_mode
+    actions = sorted(a.name for a in bpy.data.actions)
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.speech.bake()
+    message = str(err.value)
+    assert "leave tweak mode" in message and "push it down" not in message, message
+    assert anim.use_tweak_mode and sorted(a.name for a in bpy.data.actions) == actions
