@@ -71,6 +71,8 @@ def parse_rule(row: object, index: int, file: str, phoneset: PhoneSet) -> Rule:
     row = check.table(row)
     check.only(row, RULE_FIELDS)
     name = check.get(row, "name", str)
+    if not name.strip():
+        raise check.error("a rule needs a name", "name")
     direction = check.get(row, "direction", str)
     if direction not in DIRECTIONS:
         raise check.error(f"direction must be 'backward' or 'forward', got {direction!r}", "direction")

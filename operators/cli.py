@@ -134,7 +134,7 @@ def _run(args, context) -> int:
     from ..props import rig_table
 
     performance = speaking.perform_with(text, speaking.settings_for(scene, settings), None, None,
-                                        rig_table.rig_for(obj))  # the face's mapping table, when it is on
+                                        rig_table.rig_for(obj, settings.rig))  # its table, or its own names
     if obj is None:
         from .demo_head import build_demo_head
 

@@ -27,7 +27,7 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
     script = core.parse(action[PROP_SOURCE])
     utterance = core.load_utterance(action[PROP_UTTERANCE])
-    performance = core.animate(script, utterance, settings, rules, rig_table.rig_for(obj))
+    performance = core.animate(script, utterance, settings, rules, rig_table.rig_for(obj, settings.rig))
     key = obj.data.shape_keys
     names = {kb.name for kb in key.key_blocks}
     props = {k: action[k] for k in action.keys()}

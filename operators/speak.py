@@ -32,14 +32,16 @@ def _overrides(op) -> dict:
     return out
 
 
-def _character(context):
-    """The face's mapping table as a RigPreset (None: the rig preset) and the character's other meshes."""
+def _character(context, settings):
+    """The face's rig (its mapping table, or the preset bound to its names; None: the preset as it is) and the
+    character's meshes."""
     from ..props import rig_table
     from . import character
 
     obj = context.active_object
     meshes = character.character_meshes(obj, getattr(context, "selected_objects", None), context.scene)
-    return rig_table.rig_for(obj), [obj, *meshes]
+    names = [n for m in dict.fromkeys([obj, *meshes]) for n in rig_table.shape_key_names(m)]
+    return rig_table.rig_for(obj, settings.rig, names), [obj, *meshes]
 
 
 def _options(context, props, op) -> speaking.SpeakOptions:
@@ -95,7 +97,7 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
     def execute(self, context):
         try:
             props, text, settings, options = self._prepare(context)
-            rig, meshes = _character(context)
+            rig, meshes = _character(context, settings)
             result = speaking.speak_on(context.scene, context.active_object, text, settings, options,
                                        window_manager=context.window_manager, rig=rig, meshes=meshes)
         except (core.SpeechError, RuntimeError, OSError) as exc:
@@ -106,7 +108,7 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
     def invoke(self, context, event):
         try:
             props, text, settings, options = self._prepare(context)
-            rig, meshes = _character(context)
+            rig, meshes = _character(context, settings)
         except core.SpeechError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

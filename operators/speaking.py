@@ -168,6 +168,10 @@ def speak_on(scene: bpy.types.Scene, obj: bpy.types.Object, text: str, settings:
     from ..props import rule_tables
 
     check_target(obj)
+    if rig is None:  # the preset bound to the face's own names when they match only tolerantly
+        from ..props import rig_table
+
+        rig = rig_table.rig_for(obj, settings.rig)
     performance = perform_with(text, settings_for(scene, settings), rule_tables.rulebook(scene), progress, rig)
     return write_performance(scene, obj, performance, options, window_manager, meshes)
 
@@ -284,14 +288,10 @@ def remember_line(settings_group, performance: Performance, start: float) -> Non
 def resolve_rig(obj: bpy.types.Object | None) -> str:
     """The rig preset for the 'Auto' choice: the one with most of the object's shape keys (default facegen).
 
-    Only exact names count: the keys are written under the preset's own names (no tolerant binding yet)."""
+    Names match tolerantly (``Phoneme_aah`` for ``aah``); Speak then writes the face's own names
+    (props.rig_table.rig_for binds the preset to them)."""
     names = shape_key_names(obj) if obj is not None and obj.type == "MESH" else []
-    best, score = core.DEFAULT_RIG, 0
-    for match in core.rank_rigs(names) if names else []:
-        exact = sum(1 for key, found in match.mapped.items() if key == found)
-        if exact > score:
-            best, score = match.preset, exact
-    return best
+    return core.detect_rig(names).preset if names else core.DEFAULT_RIG
 
 
 def core_settings(props, overrides: dict | None = None, obj: bpy.types.Object | None = None) -> Settings:

@@ -120,16 +120,30 @@ def table_data(table: RigTable) -> dict:
     return data
 
 
-def rig_for(obj) -> RigPreset | None:
-    """The RigPreset of ``obj``'s mapping table when it is on, else None (Speak uses the preset then)."""
+def rig_for(obj, preset: str | None = None, names=None) -> RigPreset | None:
+    """The RigPreset of ``obj``'s mapping table when it is on; else ``preset`` bound to the face's own key names
+    when they match only tolerantly (``Phoneme_aah`` for ``aah``); else None (Speak uses the preset as it is).
+
+    ``names``: the shape-key names of the whole character (default: ``obj``'s)."""
     table = table_of(obj)
     if table is None or not table.enabled:
-        return None
+        return bound_preset(preset, shape_key_names(obj) if names is None else list(names)) if preset else None
     data = table_data(table)
     for row in data["shapes"].values():  # two entries of one key may add up past the range
         for k, w in row.items():
             row[k] = max(-1.0, min(1.0, w))
     return core.rig_from_data(data, f"mapping table of '{obj.name}'", f"table:{table.source or 'custom'}")
+
+
+def bound_preset(preset: str, names: list[str]) -> RigPreset | None:
+    """``preset`` renamed to the mesh's names (core.RigPreset.bind) when some of its keys match only tolerantly."""
+    if not names:
+        return None
+    rig = core.load_rig(preset)
+    found = rig.match(names)
+    if all(found.get(k, k) == k for k in (*rig.keys, *rig.blink.values())):
+        return None  # exact names (or missing ones): the preset as it is
+    return rig.bind(names)
 
 
 def status(obj) -> dict:

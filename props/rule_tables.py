@@ -24,7 +24,7 @@ _applying = False
 def _changed(self, context):
     """A row changed: validate it, then re-apply the tables live."""
     tables = context.scene.expressive_speech_rules
-    validate(tables)
+    validate(tables, self)
     if tables.live and not _applying:
         hooks.reanimate(context, "rules")
 
@@ -113,16 +113,27 @@ def constraint_rows(tables):
     return _rows(tables.constraints, ("name", "emotion", "phones", "shapes"))
 
 
-def validate(tables) -> None:
-    """Set each row's `error` ('' when fine)."""
+DUPLICATE = "name: another rule has this name"
+
+
+def validate(tables, edited=None) -> None:
+    """Set each row's `error` ('' when fine). Of rules sharing a name one is kept: never the row just ``edited``
+    (the one renamed onto another's name), nor one already marked; the others are marked and skipped."""
     rs = core.rulesets
     phoneset = core.default_rules().phoneset
-    names = set()
-    for i, row in enumerate(tables.rules):
-        error = rs.check_rule_row({f: getattr(row, f) for f in RULE_FIELDS}, phoneset, i)
-        if not error and row.name in names:
-            error = "name: two rules have this name"
-        names.add(row.name)
+    rows = list(tables.rules)
+    errors = [rs.check_rule_row({f: getattr(row, f) for f in RULE_FIELDS}, phoneset, i) for i, row in enumerate(rows)]
+    groups: dict[str, list[int]] = {}
+    for i, row in enumerate(rows):
+        if not errors[i]:
+            groups.setdefault(row.name, []).append(i)
+    mine = edited.as_pointer() if edited is not None else None
+    for group in groups.values():
+        if len(group) > 1:
+            ranked = sorted(group, key=lambda i: (rows[i].as_pointer() == mine, rows[i].error == DUPLICATE, i))
+            for i in ranked[1:]:
+                errors[i] = DUPLICATE
+    for row, error in zip(rows, errors):
         if row.error != error:
             row.error = error
     for row in tables.visemes:
@@ -190,8 +201,9 @@ def rulebook(scene):
     if tables is None or not tables.initialised:
         return book
     ps = book.phoneset
+    rules = [r for r, row in zip(rule_rows(tables), tables.rules) if row.error != DUPLICATE]  # the marked twin
     return core.RuleBook(ps, rs.visemes_from_rows(viseme_rows(tables), ps, book.visemes),
-                    rs.rules_from_rows(rule_rows(tables), ps),
+                    rs.rules_from_rows(rules, ps),
                     rs.expressions_from_rows(emotion_rows(tables), constraint_rows(tables), ps))
 
 

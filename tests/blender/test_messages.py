@@ -199,3 +199,76 @@ def test_bake_in_tweak_mode_says_to_leave_it(head):
     message = str(err.value)
     assert "leave tweak mode" in message and "push it down" not in message, message
     assert anim.use_tweak_mode and sorted(a.name for a in bpy.data.actions) == actions
+
+
+# --- item 12: prefixed shape-key names with rig Auto -----------------------------------------------------------
+
+PREFIXED = ("Basis", "Phoneme_aah", "Phoneme_B,M,P", "Phoneme_ee", "Phoneme_oh", "Phoneme_ooh,Q", "Phoneme_F,V",
+            "Expression_SmileOpen")
+
+
+def _prefixed_face(scene, name="Prefixed"):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+    obj = bpy.data.objects.new(name, mesh)
+    scene.collection.objects.link(obj)
+    for key in PREFIXED:
+        obj.shape_key_add(name=key, from_mix=False)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def _keyed(obj):
+    ad = obj.data.shape_keys.animation_data
+    return {fc.data_path for t in ad.nla_tracks for s in t.strips for fc in api.action_fcurves(s.action)}
+
+
+def test_prefixed_names_speak_with_rig_auto(addon):
+    obj = _prefixed_face(bpy.context.scene)
+    props = bpy.context.scene.expressive_speech
+    props.rig = "AUTO"
+    assert bpy.ops.speech.speak(text="<happy>Hello, my brave friend") == {"FINISHED"}
+    keyed = _keyed(obj)
+    assert {'key_blocks["Phoneme_aah"].value', 'key_blocks["Phoneme_B,M,P"].value',
+            'key_blocks["Expression_SmileOpen"].value'} <= keyed, keyed
+
+
+def test_prefixed_names_speak_headless(addon, capsys):
+    obj = _prefixed_face(bpy.context.scene)
+    rc, out, err = _run(capsys, "--object", obj.name, "--text", "Hello, how are you?")
+    assert rc == 0, err
+    assert 'key_blocks["Phoneme_oh"].value' in _keyed(obj)
+
+
+# --- item 18: the rule table's names ------------------------------------------------------------------------------
+
+
+def test_renaming_a_rule_onto_another_marks_the_renamed_row(head):
+    from expressive_speech.props import rule_tables
+
+    bpy.ops.speech.rules_edit()
+    tables = bpy.context.scene.expressive_speech_rules
+    first, other = tables.rules[0], tables.rules[1]
+    assert (first.name, other.name) == ("Overwrite-H", "OO-L")
+    other_sources = set(rule_tables.rulebook(bpy.context.scene).coarticulation.rules[1].sources)
+    first.name = "OO-L"
+    assert first.error and "name" in first.error and other.error == ""
+    book = rule_tables.rulebook(bpy.context.scene).coarticulation
+    assert book.names().count("OO-L") == 1 and "Overwrite-H" not in book.names()
+    assert set(next(r for r in book.rules if r.name == "OO-L").sources) == other_sources  # the other row is kept
+    tables.rules[3].strength = 0.3  # an edit elsewhere does not move the mark
+    assert first.error and other.error == ""
+    first.name = "Overwrite-H"
+    assert first.error == "" and other.error == ""
+
+
+def test_an_empty_rule_name_is_refused(head):
+    from expressive_speech.props import rule_tables
+
+    bpy.ops.speech.rules_edit()
+    tables = bpy.context.scene.expressive_speech_rules
+    row = tables.rules[2]
+    row.name = "  "
+    assert "name" in row.error, row.error
+    assert len(rule_tables.rulebook(bpy.context.scene).coarticulation.rules) == len(tables.rules) - 1
