@@ -26,7 +26,8 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".expressions", name) for name in ("EXPRESSIONS", "ExpressionRules", "load_expressions")},
     **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
     **{name: (".script", name) for name in ("EMOTIONS", "Script", "parse")},
-    **{name: (".visemes", name) for name in ("MouthTrack", "VisemeMap", "load_visemes", "mouth_track")},
+    **{name: (".visemes", name) for name in ("MOUTH_SHAPES", "MouthTrack", "VisemeMap", "load_visemes",
+                                             "mouth_track")},
     **{name: (".speech", name) for name in ("BACKENDS", "synthesize")},
     **{name: (".utterance", name) for name in ("Phone", "Utterance", "WordTiming")},
     # rigs
@@ -92,4 +93,4 @@ if TYPE_CHECKING:  # static tools see the same names
     from .utterance import Phone, Utterance, WordTiming
     from .utterance_io import dumps as dump_utterance
     from .utterance_io import loads as load_utterance
-    from .visemes import MouthTrack, VisemeMap, load_visemes, mouth_track
+    from .visemes import MOUTH_SHAPES, MouthTrack, VisemeMap, load_visemes, mouth_track

@@ -290,8 +290,9 @@ def resolve_rig(obj: bpy.types.Object | None) -> str:
 
     Names match tolerantly (``Phoneme_aah`` for ``aah``); Speak then writes the face's own names
     (props.rig_table.rig_for binds the preset to them)."""
-    names = shape_key_names(obj) if obj is not None and obj.type == "MESH" else []
-    return core.detect_rig(names).preset if names else core.DEFAULT_RIG
+    from ..props import rig_table
+
+    return rig_table.auto_preset(shape_key_names(obj) if obj is not None and obj.type == "MESH" else [])
 
 
 def core_settings(props, overrides: dict | None = None, obj: bpy.types.Object | None = None) -> Settings:

@@ -135,6 +135,20 @@ def rig_for(obj, preset: str | None = None, names=None) -> RigPreset | None:
     return core.rig_from_data(data, f"mapping table of '{obj.name}'", f"table:{table.source or 'custom'}")
 
 
+def auto_preset(names: list[str]) -> str:
+    """Rig 'Auto': the shipped preset that maps most of the names (tolerantly) and so drives a mouth shape on
+    this face; the default (facegen) when none does."""
+    for match in core.rank_rigs(names) if names else []:
+        if match.score > 0 and _speaks(core.load_rig(match.preset).bind(names)):
+            return match.preset
+    return core.DEFAULT_RIG
+
+
+def _speaks(rig: RigPreset) -> bool:
+    """Whether the rig moves the mouth (a face with expression keys only cannot lip-sync)."""
+    return bool(rig.matrix[:len(core.MOUTH_SHAPES)].any())
+
+
 def bound_preset(preset: str, names: list[str]) -> RigPreset | None:
     """``preset`` renamed to the mesh's names (core.RigPreset.bind) when some of its keys match only tolerantly."""
     if not names:
@@ -143,7 +157,8 @@ def bound_preset(preset: str, names: list[str]) -> RigPreset | None:
     found = rig.match(names)
     if all(found.get(k, k) == k for k in (*rig.keys, *rig.blink.values())):
         return None  # exact names (or missing ones): the preset as it is
-    return rig.bind(names)
+    bound = rig.bind(names)
+    return bound if _speaks(bound) else None  # moving no mouth shape: Speak refuses it as it always did
 
 
 def status(obj) -> dict:

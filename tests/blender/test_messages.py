@@ -272,3 +272,15 @@ def test_an_empty_rule_name_is_refused(head):
     row.name = "  "
     assert "name" in row.error, row.error
     assert len(rule_tables.rulebook(bpy.context.scene).coarticulation.rules) == len(tables.rules) - 1
+
+
+def test_auto_skips_a_preset_that_would_move_no_mouth_shape(addon):
+    # JawOpen is ARKit's jawOpen in another case; MPFB also has a jawOpen, but only for expressions
+    obj = _prefixed_face(bpy.context.scene, "Robot")
+    key = obj.data.shape_keys
+    for kb in list(key.key_blocks)[1:]:
+        obj.shape_key_remove(kb)
+    obj.shape_key_add(name="JawOpen", from_mix=False)
+    assert speaking.resolve_rig(obj) == "arkit"
+    assert bpy.ops.speech.speak(text="Hello there") == {"FINISHED"}
+    assert _keyed(obj) == {'key_blocks["JawOpen"].value'}

@@ -302,7 +302,7 @@ def test_no_active_object_or_no_shape_keys_polls_false(addon, capfd):
 
 
 def test_shape_keys_matching_no_preset(addon, capfd):
-    _plain_mesh("Robot", ["Basis", "JawOpen", "LipsPucker"])
+    _plain_mesh("Robot", ["Basis", "Antenna", "Beep"])  # (JawOpen is ARKit's jawOpen: names match tolerantly)
     message = _assert_fails_untouched(capfd, "none of the shape keys", text="Hello there")
     assert "aah" in message and "B,M,P" in message
 
