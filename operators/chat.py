@@ -271,7 +271,8 @@ def headless_chat(args, context) -> int:
         from .preview import render_still
 
         frame = int(round(last.start_frame)) + open_mouth_frame(last.speak.performance)
-        render_still(scene, obj, os.path.abspath(args.still), frame, size=args.size)
+        spoken = (int(math.floor(first.start_frame)), int(math.ceil(max(r.speak.strip.frame_end for r in results))))
+        render_still(scene, obj, os.path.abspath(args.still), frame, size=args.size, frames=spoken)
         print(f"speak: still {os.path.abspath(args.still)} (frame {frame}, the last reply)")
     if args.render:
         from .preview import render_video

@@ -159,7 +159,7 @@ def _run(args, context) -> int:
         from .preview import render_still
 
         frame = start + open_mouth_frame(performance)
-        render_still(scene, obj, os.path.abspath(args.still), frame, size=args.size)
+        render_still(scene, obj, os.path.abspath(args.still), frame, size=args.size, frames=(start, end))
         print(f"speak: still {os.path.abspath(args.still)} (frame {frame})")
     if args.render:
         from .preview import render_video

@@ -284,3 +284,39 @@ def test_auto_skips_a_preset_that_would_move_no_mouth_shape(addon):
     assert speaking.resolve_rig(obj) == "arkit"
     assert bpy.ops.speech.speak(text="Hello there") == {"FINISHED"}
     assert _keyed(obj) == {'key_blocks["JawOpen"].value'}
+
+
+# --- item 8: the preview camera frames the face over the spoken range ---------------------------------------------
+
+
+def _head_points(obj, frame):
+    """The evaluated head's centre and its top at ``frame`` (world space)."""
+    bpy.context.scene.frame_set(frame)
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    co = np.array([ev.matrix_world @ v.co for v in ev.data.vertices])
+    centre = co.mean(axis=0)
+    top = co[np.argmax(co[:, 2])]
+    return [tuple(centre), tuple(top)]
+
+
+def test_added_camera_frames_a_moving_face_over_the_line(addon, capsys, tmp_path):
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
+    scene = bpy.context.scene
+    face = build_demo_head(bpy.context, "Face")
+    scene.frame_set(1)
+    face.location = (0.0, 0.0, 0.0)
+    face.keyframe_insert("location", frame=1)
+    face.location = (1.5, 0.0, 0.4)
+    face.keyframe_insert("location", frame=40)
+    still = tmp_path / "still.png"
+    rc, out, err = _run(capsys, "--object", "Face", "--text", "Hello there, how are you today?", "--start", "1",
+                        "--size", "32", "--still", str(still))
+    assert rc == 0, err
+    cam = scene.camera
+    assert cam is not None and cam.name.startswith("Speech Preview Camera")
+    for frame in (1, 20, 40):
+        for point in _head_points(face, frame):
+            x, y, z = world_to_camera_view(scene, cam, Vector(point))
+            assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0 and z > 0, (frame, point, (x, y))
