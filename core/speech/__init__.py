@@ -47,5 +47,6 @@ def synthesize(script: Script, phoneset: PhoneSet, *, backend: str = "espeak", v
 
         if timings is None:
             raise BackendError("the timings backend needs a timing file (--timings / Settings.timings)")
-        return utterance_for_script(timings, script, phoneset, audio=audio, fps=timings_fps)
+        return utterance_for_script(timings, script, phoneset, audio=audio, fps=timings_fps,
+                                    language="en-us" if voice.startswith("system:") else voice)
     raise BackendError(f"unknown speech backend {backend!r}; expected one of {', '.join(BACKENDS)}")

@@ -5,11 +5,13 @@ from __future__ import annotations
 import bisect
 import difflib
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..audio import read_audio
+from ..errors import BackendError
 from ..phonemes import PhoneSet
 from ..script import Script, parse
 from ..utterance import Phone, Utterance, WordTiming
@@ -94,10 +96,68 @@ def _word_spans(timings: Timings, script: Script) -> list[tuple[float, float]]:
     return out
 
 
+def _pronounced(script: Script, spans, phoneset: PhoneSet, language: str) -> list[tuple]:
+    """A words-only file's phones: each word pronounced by eSpeak (phonemizer), its phones spread over the word's
+    span in proportion to their inherent durations. BackendError when the words cannot be pronounced."""
+    from ..speech.espeak import voice_language
+    from ..speech.silent import phonemize_words
+
+    units = phonemize_words([w.text for w in script.words], voice_language(language))
+    phones = []
+    for (start, end), word_units in zip(spans, units):
+        parts = []
+        for unit in word_units:
+            split, stress, _ = phoneset.split_ipa(unit)
+            parts += [(pid, ipa, stress if phoneset.is_vowel(pid) else None, phoneset.durations.get(pid, 0.08))
+                      for pid, ipa in split]
+        total = sum(d for *_, d in parts)
+        if end <= start or total <= 0:
+            continue
+        t = start
+        for pid, ipa, stress, d in parts:
+            phones.append((pid, ipa, t, t + (end - start) * d / total, stress))
+            t = phones[-1][3]
+    return phones
+
+
+def _mismatch(timings: Timings, script: Script) -> str | None:
+    """A warning when the script's words are not the timing file's words (typed text for another file)."""
+    ours = [_norm(w.text) for w in script.words]
+    theirs = [_norm(w) for w, _, _ in timings.words]
+    if not theirs or ours == theirs:
+        return None
+    sm = difflib.SequenceMatcher(a=ours, b=theirs, autojunk=False)
+    diff = [op for op in sm.get_opcodes() if op[0] != "equal"]
+    _, i1, i2, j1, j2 = diff[0]
+    typed = " ".join(w.text for w in script.words[i1:i2]) or "nothing"
+    filed = " ".join(w for w, _, _ in timings.words[j1:j2]) or "nothing"
+    differ = sum(max(i2 - i1, j2 - j1) for _, i1, i2, j1, j2 in diff)
+    return (f"the text does not match the timing file's words ({differ} of {max(len(ours), len(theirs))} differ, "
+            f"first: typed {typed[:40]!r}, file {filed[:40]!r}); the file's times go to the nearest typed words")
+
+
 def build_timed_utterance(timings: Timings, script: Script, *, samples: np.ndarray | None = None,
-                          sample_rate: int = 0, voice: str = "timings") -> Utterance:
-    """Timings + script → Utterance: phones keep the file's times; each phone belongs to the word around it."""
+                          sample_rate: int = 0, voice: str = "timings", phoneset: PhoneSet | None = None,
+                          language: str = "en-us") -> Utterance:
+    """Timings + script → Utterance: phones keep the file's times; each phone belongs to the word around it.
+
+    A words-only file (no phone tier) gets each word's phones pronounced in ``language`` (needs ``phoneset``)."""
     spans = _word_spans(timings, script)
+    warnings = list(timings.warnings)
+    mismatch = _mismatch(timings, script)
+    if mismatch:
+        warnings.append(mismatch)
+    if not timings.phones and timings.words:
+        try:
+            if phoneset is None:
+                raise BackendError("no phone set")
+            pronounced = _pronounced(script, spans, phoneset, language)
+            timings = replace(timings, phones=pronounced)
+            warnings.append("the timing file has words but no phones: each word's phones are eSpeak's "
+                            f"pronunciation ({language}) spread over the word's time")
+        except BackendError as exc:
+            warnings.append(f"the timing file has words but no phones, and they cannot be pronounced ({exc}): "
+                            "the mouth stays at rest")
     starts = [s for s, _ in spans]
     duration = max(timings.duration, timings.phones[-1][3] if timings.phones else 0.0, spans[-1][1] if spans else 0.0)
     if samples is not None and sample_rate:
@@ -128,23 +188,26 @@ def build_timed_utterance(timings: Timings, script: Script, *, samples: np.ndarr
     pauses = tuple((p.start, p.end) for p in merged if p.phone == "sil")
     audio = np.zeros(0, np.float32) if samples is None else samples
     return Utterance(script.text, audio, sample_rate if samples is not None else 0, duration, tuple(merged), words,
-                     pauses, voice, 0, 0, "timings", tuple(timings.warnings))
+                     pauses, voice, 0, 0, "timings", tuple(warnings))
 
 
 def utterance_for_script(path: str | Path, script: Script, phoneset: PhoneSet, *, audio: str | Path | None = None,
-                         fps: float = 24.0) -> Utterance:
-    """The timings backend: a timing file (and optionally its audio, kept as the sound) for a parsed script."""
-    return _from_file(read_timings(path, phoneset, fps), script, path, audio)
+                         fps: float = 24.0, language: str = "en-us") -> Utterance:
+    """The timings backend: a timing file (and optionally its audio, kept as the sound) for a parsed script;
+    ``language`` pronounces a words-only file."""
+    return _from_file(read_timings(path, phoneset, fps), script, path, audio, phoneset, language)
 
 
 def load(path: str | Path, phoneset: PhoneSet, text: str | None = None, *, audio: str | Path | None = None,
-         fps: float = 24.0) -> tuple[Script, Utterance]:
+         fps: float = 24.0, language: str = "en-us") -> tuple[Script, Utterance]:
     """(Script, Utterance) from a timing file; ``text`` is optional when the file carries words."""
     timings = read_timings(path, phoneset, fps)
     script = script_for(timings, text)
-    return script, _from_file(timings, script, path, audio)
+    return script, _from_file(timings, script, path, audio, phoneset, language)
 
 
-def _from_file(timings: Timings, script: Script, path: str | Path, audio: str | Path | None) -> Utterance:
+def _from_file(timings: Timings, script: Script, path: str | Path, audio: str | Path | None, phoneset: PhoneSet,
+               language: str) -> Utterance:
     samples, sr = (None, 0) if audio is None else read_audio(audio)
-    return build_timed_utterance(timings, script, samples=samples, sample_rate=sr, voice=f"timings:{Path(path).name}")
+    return build_timed_utterance(timings, script, samples=samples, sample_rate=sr, voice=f"timings:{Path(path).name}",
+                                 phoneset=phoneset, language=language)

@@ -320,3 +320,25 @@ def test_added_camera_frames_a_moving_face_over_the_line(addon, capsys, tmp_path
         for point in _head_points(face, frame):
             x, y, z = world_to_camera_view(scene, cam, Vector(point))
             assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0 and z > 0, (frame, point, (x, y))
+
+
+# --- item 10: a words-only TextGrid; typed text for another file ------------------------------------------------
+
+WORDS_ONLY = TEXTGRID.replace('name = "phones"', 'name = "words"').replace('"HH"', '"hello"').replace(
+    '"AY1"', '"there"')
+
+
+def test_words_only_textgrid_moves_the_mouth_and_says_why(head, tmp_path, capfd):
+    path = tmp_path / "words.TextGrid"
+    path.write_text(WORDS_ONLY, encoding="utf-8")
+    props = bpy.context.scene.expressive_speech
+    props.source, props.timings_file, props.text = "TIMINGS", str(path), ""
+    capfd.readouterr()
+    assert bpy.ops.speech.speak() == {"FINISHED"}
+    assert len(_keyed(head)) > 3
+    out, err = capfd.readouterr()
+    assert "no phones" in out + err
+    props.text = "goodbye there"
+    assert bpy.ops.speech.speak() == {"FINISHED"}
+    out, err = capfd.readouterr()
+    assert "does not match the timing file's words" in out + err

@@ -187,3 +187,32 @@ def test_absurd_times_are_one_error_with_the_line(rules, tmp_path, name, content
     with pytest.raises(T.TimingsError, match=needle.replace("(", r"\(")) as err:
         T.load(path, rules.phoneset, text="hi")
     assert name in str(err.value)
+
+
+WORDS_ONLY = MFA_SHORT.split('"IntervalTier"\n"phones"')[0].replace("<exists>\n2\n", "<exists>\n1\n")
+
+
+def test_words_only_textgrid_pronounces_each_word_in_its_span(rules, tmp_path):
+    # issue 12 item 10: no phone tier → each word's phones, within the word's time, and a warning saying so
+    path = tmp_path / "words.TextGrid"
+    path.write_text(WORDS_ONLY)
+    script, utt = T.load(path, rules.phoneset)
+    spoken = [p for p in utt.phones if p.phone != "sil"]
+    assert [p.phone for p in spoken][0] == "hh" and {"l", "w"} <= {p.phone for p in spoken}
+    for p in spoken:
+        word = utt.words[p.word]
+        assert word.start - 1e-9 <= p.start < p.end <= word.end + 1e-9
+    assert spoken[0].start == pytest.approx(0.1) and spoken[-1].end == pytest.approx(1.2)
+    assert any("no phones" in w for w in utt.warnings)
+    p = perform("hello world", Settings(timings=str(path)))
+    assert p.tracks.channels and any("no phones" in w for w in p.warnings)
+
+
+def test_typed_text_that_is_not_the_files_words_warns(rules, tmp_path):
+    path = tmp_path / "mfa.TextGrid"
+    path.write_text(MFA_SHORT)
+    _, utt = T.load(path, rules.phoneset, text="hello world")
+    assert not any("does not match" in w for w in utt.warnings)
+    _, utt = T.load(path, rules.phoneset, text="<happy>goodbye world")
+    (warning,) = [w for w in utt.warnings if "does not match" in w]
+    assert "'goodbye'" in warning and "'hello'" in warning and "1 of 2" in warning
