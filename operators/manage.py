@@ -44,8 +44,12 @@ def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
 BAKED_PROP = "speech_baked"
 
 
-def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Action:
-    """Flatten the face's evaluated shape-key animation into one action, made active; our strips are muted."""
+def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object, into: bpy.types.Action | None = None
+               ) -> bpy.types.Action:
+    """Flatten the face's evaluated shape-key animation into one action, made active; our strips are muted.
+
+    ``into``: the character's baked action (its head's), which gets this mesh as a slot of its own, so that a
+    glTF export gives one animation for the whole character (Blender with slotted actions, 4.4+)."""
     key = obj.data.shape_keys
     if key is None or key.animation_data is None or not speaking.our_actions(obj):
         raise speaking.TargetError(f"'{obj.name}' has no spoken lines to bake")
@@ -65,15 +69,19 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Actio
         for strip in track.strips:
             if strip.action is not None and strip.action.name_full in ours:
                 strip.mute = False
-    action = api.bake_nla_to_action(key, speaking.fit(f"Speech {obj.name} (baked)"), scene)
-    action[BAKED_PROP] = obj.name
-    action[api.OWNER_PROP] = True
+    slot = None
+    if into is not None and api.has_slotted_actions():
+        action, slot = into, api.bake_nla_into_slot(key, into, scene)
+    else:
+        action = api.bake_nla_to_action(key, speaking.fit(f"Speech {obj.name} (baked)"), scene)
+        action[BAKED_PROP] = obj.name
+        action[api.OWNER_PROP] = True
     for track in anim.nla_tracks:
         for strip in track.strips:
             if strip.action is not None and strip.action.name_full in ours:
                 strip.mute = True
     anim.action = action
-    slot = api.action_slot(action)
+    slot = slot or api.action_slot(action)
     if slot is not None and hasattr(anim, "action_slot"):
         anim.action_slot = slot
     if previous is not None and previous != action and previous.users == 0:
@@ -114,7 +122,7 @@ class SPEECH_OT_bake(speaking.FaceOperator, bpy.types.Operator):
         others = []
         for other in character.linked_meshes(context.scene, obj):  # the character's teeth, eyes …
             try:
-                others.append(bake_lines(context.scene, other))
+                others.append(bake_lines(context.scene, other, into=action))  # one action: one glTF clip
             except (speaking.TargetError, ValueError, RuntimeError) as exc:
                 self.report({"WARNING"}, f"not baked: {exc}")
         curves = api.action_fcurves(action)

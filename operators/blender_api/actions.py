@@ -122,7 +122,44 @@ def write_shape_key_action(
         action = bpy.data.actions.new(name)
         action[OWNER_PROP] = True
     fcurves, group, _slot = _reset_action(action, key)
+    total, lo, hi = _write_curves(fcurves, group, prepared, bulk)
 
+    # A manual range starting at the utterance origin (frame 0, or earlier keys) keeps local frame 0 at the
+    # strip's start frame even when the first key comes later; NLA needs a non-empty range.
+    action.use_frame_range = True
+    action.frame_start = lo
+    action.frame_end = max(hi, lo + 1.0)
+    return WriteResult(action, tuple(s for s, _ in prepared), tuple(missing), total)
+
+
+def add_key_slot(action: bpy.types.Action, key: bpy.types.Key,
+                 channels: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> bpy.types.ActionSlot:
+    """Write LINEAR ``channels`` for another Key into a slot of its own in ``action`` (4.4+ slotted actions; the
+    slot named after the Key is reused): one action for several meshes, as glTF exports one animation."""
+    slot = next((s for s in action.slots if s.target_id_type == "KEY" and s.name_display == key.name), None)
+    slot = slot or action.slots.new(id_type="KEY", name=key.name)
+    layer = action.layers[0] if len(action.layers) else action.layers.new("Layer")
+    strip = layer.strips[0] if len(layer.strips) else layer.strips.new(type="KEYFRAME")
+    bag = strip.channelbag(slot, ensure=True)
+    for fc in list(bag.fcurves):
+        bag.fcurves.remove(fc)
+    group = bag.groups.get(GROUP_NAME) if hasattr(bag.groups, "get") else None
+    group = group or bag.groups.new(GROUP_NAME)
+    prepared = [(shape, _interleave(frames, values)) for shape, (frames, values) in channels.items()
+                if shape in key.key_blocks and len(frames)]
+    linear = np.int32(_enum_value(bpy.types.Keyframe, "interpolation", "LINEAR"))
+    _write_curves(bag.fcurves, group, prepared, [("interpolation", linear)])
+    return slot
+
+
+def _interleave(frames, values) -> np.ndarray:
+    co = np.empty(2 * len(frames), dtype=np.float32)
+    co[0::2], co[1::2] = frames, values
+    return co
+
+
+def _write_curves(fcurves, group, prepared, bulk) -> tuple[int, float, float]:
+    """Bulk-write the prepared ``(shape, interleaved co)`` curves; (key count, first frame, last frame)."""
     total = 0
     lo, hi = 0.0, 0.0
     for shape, co in prepared:
@@ -137,10 +174,4 @@ def write_shape_key_action(
         fc.update()  # handles (and sorting)
         total += n
         lo, hi = min(lo, float(co[0])), max(hi, float(co[-2]))
-
-    # A manual range starting at the utterance origin (frame 0, or earlier keys) keeps local frame 0 at the
-    # strip's start frame even when the first key comes later; NLA needs a non-empty range.
-    action.use_frame_range = True
-    action.frame_start = lo
-    action.frame_end = max(hi, lo + 1.0)
-    return WriteResult(action, tuple(s for s, _ in prepared), tuple(missing), total)
+    return total, lo, hi

@@ -7,7 +7,7 @@ from collections.abc import Callable
 import bpy
 import numpy as np
 
-from .actions import action_slot, write_shape_key_action
+from .actions import action_slot, add_key_slot, write_shape_key_action
 from .versions import OWNER_PROP, _shape_name_from_path, has_slotted_actions
 
 _EPS = 1e-4
@@ -167,6 +167,20 @@ def bake_nla_to_action(
     For FBX/glTF exporters. The Key's user object must be in `scene` (default: the context scene). Flat runs
     are thinned losslessly. Nothing is assigned: the caller decides whether to mute the NLA and use it.
     """
+    channels = _sampled_channels(key, scene, frame_range)
+    action = write_shape_key_action(key, name, channels, interpolation="LINEAR", easing="AUTO").action
+    action.use_frame_range = False
+    return action
+
+
+def bake_nla_into_slot(key: bpy.types.Key, action: bpy.types.Action, scene: bpy.types.Scene | None = None,
+                       frame_range: tuple[int, int] | None = None) -> bpy.types.ActionSlot:
+    """As bake_nla_to_action, into a slot of its own in ``action`` (another mesh of the character; 4.4+)."""
+    return add_key_slot(action, key, _sampled_channels(key, scene, frame_range))
+
+
+def _sampled_channels(key: bpy.types.Key, scene: bpy.types.Scene | None,
+                      frame_range: tuple[int, int] | None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     scene = scene or bpy.context.scene
     if not any(obj.data == key.user for obj in scene.objects):
         raise ValueError(f"{key.name}: no object in scene {scene.name!r} uses these shape keys")
@@ -197,6 +211,4 @@ def bake_nla_to_action(
             flat = (values[1:-1] == values[:-2]) & (values[1:-1] == values[2:])
             keep[1:-1] = ~flat
         channels[shape] = (frames[keep], values[keep])
-    action = write_shape_key_action(key, name, channels, interpolation="LINEAR", easing="AUTO").action
-    action.use_frame_range = False
-    return action
+    return channels

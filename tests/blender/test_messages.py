@@ -342,3 +342,69 @@ def test_words_only_textgrid_moves_the_mouth_and_says_why(head, tmp_path, capfd)
     assert bpy.ops.speech.speak() == {"FINISHED"}
     out, err = capfd.readouterr()
     assert "does not match the timing file's words" in out + err
+
+
+# --- item 11: glTF export of a baked multi-mesh character --------------------------------------------------------
+
+
+def _mesh(name, keys, parent, active=False):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [], [(0, 1, 2, 3)])
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.shape_key_add(name="Basis")
+    for k in keys:
+        obj.shape_key_add(name=k, from_mix=False)
+    obj.parent = parent
+    if active:
+        bpy.context.view_layer.objects.active = obj
+        obj.select_set(True)
+    return obj
+
+
+def _glb_json(path):
+    import json
+    import struct
+
+    data = path.read_bytes()
+    (length,) = struct.unpack("<I", data[12:16])
+    return json.loads(data[20:20 + length])
+
+
+def test_baked_character_exports_one_gltf_animation(addon, tmp_path):
+    from expressive_speech.core import load_rig
+
+    scene = bpy.context.scene
+    arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+    scene.collection.objects.link(arm)
+    teeth = _mesh("Teeth", ["jawOpen"], arm)
+    eyes = _mesh("Eyes", ["eyeWideLeft", "eyeWideRight", "eyeSquintLeft"], arm)
+    head = _mesh("Head", load_rig("arkit").wanted(), arm, active=True)
+    scene.frame_set(1)
+    assert bpy.ops.speech.speak(text="<happy>Hello there friend") == {"FINISHED"}
+    scene.frame_set(80)
+    assert bpy.ops.speech.speak(text="<surprised>And again") == {"FINISHED"}
+    frames = (5, 12, 20, 85, 95)
+
+    def jaw():
+        out = []
+        for f in frames:
+            scene.frame_set(f)
+            out.append(teeth.data.shape_keys.evaluated_get(bpy.context.evaluated_depsgraph_get())
+                       .key_blocks["jawOpen"].value)
+        return np.array(out)
+
+    before = jaw()
+    assert before.max() > 0.1
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    np.testing.assert_allclose(jaw(), before, atol=1e-4)  # each mesh plays its own slot of the one action
+    for o in scene.objects:
+        o.select_set(True)
+    out = tmp_path / "character.glb"
+    assert bpy.ops.export_scene.gltf(filepath=str(out), export_format="GLB") == {"FINISHED"}  # the defaults
+    doc = _glb_json(out)
+    nodes = doc["nodes"]
+    animations = doc.get("animations", [])
+    assert len(animations) == 1, [a.get("name") for a in animations]
+    targets = {nodes[c["target"]["node"]]["name"] for c in animations[0]["channels"]}
+    assert {"Head", "Teeth", "Eyes"} <= targets

@@ -277,8 +277,8 @@ def test_character_speak_operator_respeak_live_bake_clear(scene):
     assert after_teeth["jawOpen"][:, 1].max() < before[:, 1].max()
     # bake flattens each mesh (a mesh that cannot be baked is reported, the others still are)
     assert bpy.ops.speech.bake() == {"FINISHED"}
-    for obj in (head, teeth, eyes):
-        assert obj.data.shape_keys.animation_data.action.get(manage.BAKED_PROP) == obj.name
+    for obj in (head, teeth, eyes):  # one action for the character (a slot per mesh: one glTF clip)
+        assert obj.data.shape_keys.animation_data.action.get(manage.BAKED_PROP) == head.name
     # clear removes the line from all of them
     assert bpy.ops.speech.clear() == {"FINISHED"}
     for obj in (head, teeth, eyes):
