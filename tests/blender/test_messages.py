@@ -408,3 +408,36 @@ def test_baked_character_exports_one_gltf_animation(addon, tmp_path):
     assert len(animations) == 1, [a.get("name") for a in animations]
     targets = {nodes[c["target"]["node"]]["name"] for c in animations[0]["channels"]}
     assert {"Head", "Teeth", "Eyes"} <= targets
+
+
+def test_added_camera_frames_an_armature_deformed_face(addon, capsys, tmp_path):
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
+    scene = bpy.context.scene
+    face = build_demo_head(bpy.context, "Face")
+    arm = bpy.data.objects.new("Body", bpy.data.armatures.new("Body"))
+    scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    bone = arm.data.edit_bones.new("Neck")
+    bone.head, bone.tail = (0, 0, 0), (0, 0, 0.2)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    group = face.vertex_groups.new(name="Neck")
+    group.add(range(len(face.data.vertices)), 1.0, "REPLACE")
+    face.modifiers.new("Armature", "ARMATURE").object = arm
+    pose = arm.pose.bones["Neck"]
+    pose.location = (0, 0, 0)
+    pose.keyframe_insert("location", frame=1)
+    pose.location = (1.5, 0.0, 0.0)  # bone-local: the head slides 1.5 units sideways
+    pose.keyframe_insert("location", frame=40)
+    bpy.context.view_layer.objects.active = face
+    scene.frame_set(40)
+    assert (np.array(_head_points(face, 40)[0]) - np.array(_head_points(face, 1)[0])).max() > 1.0
+    rc, out, err = _run(capsys, "--object", "Face", "--text", "Hello there, how are you today?", "--start", "1",
+                        "--size", "32", "--still", str(tmp_path / "still.png"))
+    assert rc == 0, err
+    for frame in (1, 20, 40):
+        for point in _head_points(face, frame):
+            x, y, z = world_to_camera_view(scene, scene.camera, Vector(point))
+            assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0 and z > 0, (frame, point, (x, y))
