@@ -120,16 +120,45 @@ def table_data(table: RigTable) -> dict:
     return data
 
 
-def rig_for(obj) -> RigPreset | None:
-    """The RigPreset of ``obj``'s mapping table when it is on, else None (Speak uses the preset then)."""
+def rig_for(obj, preset: str | None = None, names=None) -> RigPreset | None:
+    """The RigPreset of ``obj``'s mapping table when it is on; else ``preset`` bound to the face's own key names
+    when they match only tolerantly (``Phoneme_aah`` for ``aah``); else None (Speak uses the preset as it is).
+
+    ``names``: the shape-key names of the whole character (default: ``obj``'s)."""
     table = table_of(obj)
     if table is None or not table.enabled:
-        return None
+        return bound_preset(preset, shape_key_names(obj) if names is None else list(names)) if preset else None
     data = table_data(table)
     for row in data["shapes"].values():  # two entries of one key may add up past the range
         for k, w in row.items():
             row[k] = max(-1.0, min(1.0, w))
     return core.rig_from_data(data, f"mapping table of '{obj.name}'", f"table:{table.source or 'custom'}")
+
+
+def auto_preset(names: list[str]) -> str:
+    """Rig 'Auto': the shipped preset that maps most of the names (tolerantly) and so drives a mouth shape on
+    this face; the default (facegen) when none does."""
+    for match in core.rank_rigs(names) if names else []:
+        if match.score > 0 and _speaks(core.load_rig(match.preset).bind(names)):
+            return match.preset
+    return core.DEFAULT_RIG
+
+
+def _speaks(rig: RigPreset) -> bool:
+    """Whether the rig moves the mouth (a face with expression keys only cannot lip-sync)."""
+    return bool(rig.matrix[:len(core.MOUTH_SHAPES)].any())
+
+
+def bound_preset(preset: str, names: list[str]) -> RigPreset | None:
+    """``preset`` renamed to the mesh's names (core.RigPreset.bind) when some of its keys match only tolerantly."""
+    if not names:
+        return None
+    rig = core.load_rig(preset)
+    found = rig.match(names)
+    if all(found.get(k, k) == k for k in (*rig.keys, *rig.blink.values())):
+        return None  # exact names (or missing ones): the preset as it is
+    bound = rig.bind(names)
+    return bound if _speaks(bound) else None  # moving no mouth shape: Speak refuses it as it always did
 
 
 def status(obj) -> dict:
