@@ -6,12 +6,12 @@ from ..props import hooks
 from . import chat, cli, demo_head, live, manage, morphs, rig, rules, sources, speak, speaking
 
 classes = (*speak.classes, *manage.classes, *demo_head.classes, *morphs.classes, *rules.classes, *rig.classes,
-           *chat.classes)
+           *chat.classes, *live.classes)
 _cli_handles = []
 
 
 def register() -> None:
-    hooks.install(reanimate=live.reapply, resolve_rig=speaking.resolve_rig, system_voices=sources.system_voices,
+    hooks.install(reanimate=live.reapply, edited_lines=live.edited_lines, resolve_rig=speaking.resolve_rig, system_voices=sources.system_voices,
                   system_voice_search=sources.system_voice_search, audio_strip_search=sources.audio_strip_search)
     for cls in classes:
         bpy.utils.register_class(cls)

@@ -12,16 +12,13 @@ from __future__ import annotations
 import bpy
 
 from . import blender_api as api
-from . import lines
+from . import edits, lines, owner, rest
 
-PROP_LINE = "speech_line"          # the same id on every action of one spoken line
+PROP_LINE = lines.PROP_LINE        # the same id on every action of one spoken line
 PROP_FOLLOWS = "speech_follows"    # on a follower: the name of the mesh that spoke the line
 
 
-def new_line_id() -> str:
-    import uuid
-
-    return uuid.uuid4().hex
+new_line_id = lines.new_line_id
 
 
 def _keys_of(obj) -> set[str]:
@@ -128,6 +125,7 @@ def write_followers(scene, leader, action, channels, meshes, strip_name: str, st
         sub = {k: v for k, v in channels.items() if k in names}
         if not sub:
             continue
+        lines.claim(m)
         replaced = [a for a in lines.our_actions(m) if abs(float(a.get(lines.PROP_START, -1e9)) - start) < 0.5
                     and a.get(PROP_LINE) != line_id]
         for old in replaced:
@@ -135,6 +133,7 @@ def write_followers(scene, leader, action, channels, meshes, strip_name: str, st
                 lines.forget_line(scene, old)
                 remove_followers([old.get(PROP_LINE)])
             api.remove_nla_strips(key, lambda s, a=old: s.action == a, remove_actions=False)
+        rest.remember(key, list(sub))
         result = api.write_shape_key_action(key, lines.fit(f"Speech {m.name} {at}: {label}"), sub)
         follower = result.action
         follower[api.OWNER_PROP] = True
@@ -143,7 +142,9 @@ def write_followers(scene, leader, action, channels, meshes, strip_name: str, st
         follower[lines.PROP_OBJECT] = m.name
         follower[PROP_FOLLOWS] = leader.name
         follower[lines.PROP_MARKERS] = []
+        follower[owner.PROP_FACE] = key[owner.PROP_FACE]
         follower.use_fake_user = False
+        edits.stamp(follower)
         api.place_nla_strip(key, follower, start, lines.TRACK_NAME, strip_name)
         for old in replaced:
             if old != follower and old.users == 0:
@@ -156,13 +157,14 @@ def rewrite_followers(action, channels) -> int:
     """Live re-animation: rewrite the follower actions of ``action``'s line from new ``channels``."""
     total = 0
     for key, follower in line_actions(action.get(PROP_LINE, "")):
-        if follower == action or not follower.get(PROP_FOLLOWS):
+        if follower == action or not follower.get(PROP_FOLLOWS) or edits.is_edited(follower):
             continue
         names = {kb.name for kb in key.key_blocks[1:]}
         props = {k: follower[k] for k in follower.keys()}
         result = api.write_shape_key_action(key, follower.name, {k: v for k, v in channels.items() if k in names})
         for k, v in props.items():
             result.action[k] = v
+        edits.stamp(result.action)
         for track in key.animation_data.nla_tracks:
             for strip in track.strips:
                 if strip.action == result.action:

@@ -10,6 +10,7 @@ import bpy
 
 from .. import core
 from . import blender_api as api
+from . import owner
 
 STRIP_PREFIX = "Speech "
 TRACK_NAME = "Expressive Speech"
@@ -20,6 +21,8 @@ PROP_OBJECT, PROP_SOUND, PROP_MARKERS, PROP_TEXT, PROP_START = (
 PROP_MARKER_FRAMES = "speech_marker_frames"
 # what live re-animation reads: the cached utterance, the tagged text and the core settings
 PROP_UTTERANCE, PROP_SOURCE, PROP_SETTINGS = "speech_utterance", "speech_source", "speech_settings"
+PROP_LINE = "speech_line"  # the same id on every action of one spoken line (character.py's followers)
+PROP_WAV = "speech_wav"    # the WAV this add-on wrote for the line (deleted with the line; never a user's file)
 
 
 class TargetError(core.SpeechError):
@@ -45,28 +48,79 @@ def fit(name: str, limit: int = 63) -> str:
     return name if len(data) <= limit else data[:limit].decode("utf-8", "ignore")
 
 
+def new_line_id() -> str:
+    import uuid
+
+    return uuid.uuid4().hex
+
+
 def our_actions(obj: bpy.types.Object) -> list[bpy.types.Action]:
-    """Our line actions on ``obj``'s shape keys: those its NLA strips play (so a renamed face keeps its
-    lines), and unplaced ones recorded under its name."""
+    """Our line actions on ``obj``'s shape keys: those its NLA strips play and its face owns (so a renamed
+    face keeps its lines and a copy does not take the original's), and unplaced ones recorded under its name."""
     key = getattr(obj.data, "shape_keys", None)
     placed = set()
     if key is not None and key.animation_data is not None:
         placed = {s.action.name_full for t in key.animation_data.nla_tracks for s in t.strips if s.action}
-    return [a for a in bpy.data.actions if a.get(api.OWNER_PROP) and PROP_START in a
+    return [a for a in bpy.data.actions if a.get(api.OWNER_PROP) and PROP_START in a and owner.owns(key, a)
             and (a.name_full in placed or (a.get(PROP_OBJECT) == obj.name and a.users == 0))]
 
 
-def forget_line(scene: bpy.types.Scene, action: bpy.types.Action) -> None:
-    """Remove the sound strip and markers that belong to one of our lines."""
+def claim(obj: bpy.types.Object) -> list[bpy.types.Action]:
+    """Make ``obj`` a face of its own before writing for it (a duplicate's lines become private copies)."""
+    if obj is None or obj.type != "MESH":
+        return []
+    copied = owner.claim(obj, _detach, lambda a: _copy_name(obj, a))
+    for action in our_actions(obj):
+        action[PROP_OBJECT] = obj.name
+    return copied
+
+
+def _copy_name(obj: bpy.types.Object, action: bpy.types.Action) -> str:
+    old = action.get(PROP_OBJECT, "")
+    return fit(action.name.replace(f"Speech {old}", f"Speech {obj.name}", 1) if old else action.name)
+
+
+def _detach(action: bpy.types.Action, new_lines: dict) -> None:
+    """A line taken over from another face: its sound strip, markers and WAV stay the other face's."""
+    action[PROP_SOUND] = ""
+    action[PROP_MARKERS] = []
+    action[PROP_MARKER_FRAMES] = []
+    if PROP_WAV in action:
+        del action[PROP_WAV]
+    action[PROP_LINE] = new_lines.setdefault(action.get(PROP_LINE, ""), new_line_id())
+
+
+def forget_line(scene: bpy.types.Scene, action: bpy.types.Action, keep_files: tuple[str, ...] = ()) -> None:
+    """Remove the sound strip, markers and WAV that belong to one of our lines (not the files in ``keep_files``,
+    nor a WAV another line or sound still uses)."""
     sound = action.get(PROP_SOUND)
     if sound:
         api.remove_sound_strips(scene, [sound])
+    wav = action.get(PROP_WAV)
+    if wav and wav not in keep_files:
+        _remove_wav(action, wav)
     names = list(action.get(PROP_MARKERS, []))
     frames = list(action.get(PROP_MARKER_FRAMES, [None] * len(names)))
     for name, frame in zip(names, frames):  # by frame too: other lines' markers can have the same word
         marker = next((m for m in scene.timeline_markers if m.name == name and frame in (None, m.frame)), None)
         if marker is not None:
             scene.timeline_markers.remove(marker)
+
+
+def _remove_wav(action: bpy.types.Action, wav: str) -> None:
+    """Delete a WAV this add-on wrote, once no other line and no sound datablock plays it."""
+    if any(a != action and a.get(PROP_WAV) == wav for a in bpy.data.actions):
+        return
+    for sound in bpy.data.sounds:
+        try:
+            if sound.packed_file is None and os.path.samefile(bpy.path.abspath(sound.filepath), wav):
+                return
+        except OSError:
+            continue
+    try:
+        os.remove(wav)
+    except OSError:
+        pass
 
 
 def store(action: bpy.types.Action, performance) -> None:

@@ -11,8 +11,8 @@ import bpy
 from .. import core
 from ..props import rig_table, rule_tables
 from . import blender_api as api
-from . import character, speaking
-from .lines import PROP_SOURCE, PROP_UTTERANCE, our_actions, store, stored_settings
+from . import character, edits, speaking
+from .lines import PROP_SOURCE, PROP_UTTERANCE, claim, our_actions, store, stored_settings
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
@@ -36,6 +36,7 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
     for k, v in props.items():  # the writer resets the action; keep our bookkeeping
         result.action[k] = v
     store(result.action, performance)
+    edits.stamp(result.action)
     for track in key.animation_data.nla_tracks if key.animation_data else ():
         for strip in track.strips:
             if strip.action == result.action:
@@ -44,11 +45,14 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
     return result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
 
 
-def lines_of(scene: bpy.types.Scene):
-    """(object, action) for every spoken line of a face in the scene."""
+def lines_of(scene: bpy.types.Scene, claimed: bool = True):
+    """(object, action) for every spoken line of a face in the scene (each face claimed first: a duplicate's
+    lines become its own)."""
     for obj in scene.objects:
         if obj.type != "MESH" or getattr(obj.data, "shape_keys", None) is None:
             continue
+        if claimed and obj.library is None and obj.data.shape_keys.library is None:
+            claim(obj)
         for action in our_actions(obj):
             if PROP_UTTERANCE in action:
                 yield obj, action
@@ -66,13 +70,25 @@ def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Ob
     return settings
 
 
-def reapply(context, source: str = "") -> int:
-    """Re-animate every line in the scene with its tables and controls; returns lines redone."""
+def edited_lines(scene: bpy.types.Scene) -> list[tuple[str, str]]:
+    """(face, action name) of the lines the animator edited by hand (live re-animation skips them)."""
+    return [(obj.name, a.name) for obj, a in lines_of(scene, claimed=False) if edits.is_edited(a)]
+
+
+def reapply(context, source: str = "", include_edited: bool = False, only: str = "") -> int:
+    """Re-animate every line in the scene with its tables and controls; returns lines redone. Lines the
+    animator edited by hand are skipped unless ``include_edited``; ``only``: just the action of that name."""
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)
     done = 0
+    skipped = 0
     for obj, action in list(lines_of(scene)):
+        if only and action.name != only:
+            continue
+        if not include_edited and edits.is_edited(action):
+            skipped += 1
+            continue
         try:
             reanimate_action(obj, action, rules, current_settings(scene, stored_settings(action), obj))
             done += 1
@@ -80,4 +96,29 @@ def reapply(context, source: str = "") -> int:
             print(f"Expressive Speech: {exc}")
     last_timing["seconds"] = time.perf_counter() - started
     last_timing["lines"] = done
+    last_timing["skipped_edited"] = skipped
     return done
+
+
+class SPEECH_OT_reanimate_edited(bpy.types.Operator):
+    """Re-animate spoken lines you edited by hand with the current rules (your edits to their keys are replaced)"""
+
+    bl_idname = "speech.reanimate_edited"
+    bl_label = "Re-animate Edited Lines"
+    bl_options = {"REGISTER", "UNDO"}
+
+    line: bpy.props.StringProperty(name="Line", description="The line's action (default: every edited line)",
+                                   options={"SKIP_SAVE"})
+
+    def execute(self, context):
+        names = {a for _o, a in edited_lines(context.scene)}
+        if self.line and self.line not in names:
+            self.report({"ERROR"}, f"'{self.line}' is not a hand-edited spoken line")
+            return {"CANCELLED"}
+        done = sum(reapply(context, "reanimate-edited", include_edited=True, only=n)
+                   for n in ([self.line] if self.line else sorted(names)))
+        self.report({"INFO"}, f"Re-animated {done} edited line{'s' * (done != 1)}")
+        return {"FINISHED"}
+
+
+classes = (SPEECH_OT_reanimate_edited,)

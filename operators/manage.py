@@ -5,7 +5,8 @@ from __future__ import annotations
 import bpy
 
 from . import blender_api as api
-from . import speaking
+from . import edits, rest, speaking
+from .baked import BAKED_PROP
 
 
 def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = True) -> int:
@@ -13,14 +14,30 @@ def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = Tr
     meshes of its lines (a character's teeth, eyes); nothing else. Returns the lines removed from ``obj``."""
     from . import character
 
+    speaking.claim(obj)  # a duplicate's lines become its own first: Clear on a copy never touches the original
     others = character.linked_meshes(scene, obj) if linked else []
     n = _clear_one(scene, obj)
     for other in others:
         _clear_one(scene, other)
+    rest.restore_end(scene, _last_line_end(scene))
     return n
 
 
+def _last_line_end(scene: bpy.types.Scene) -> float | None:
+    """The end frame of the last line still spoken in the scene (None: no line left)."""
+    ends = []
+    for o in scene.objects:
+        key = getattr(o.data, "shape_keys", None) if o.type == "MESH" else None
+        if key is None or key.animation_data is None:
+            continue
+        ours = {a.name_full for a in speaking.our_actions(o)}
+        ends += [s.frame_end for t in key.animation_data.nla_tracks for s in t.strips
+                 if s.action is not None and s.action.name_full in ours]
+    return max(ends) if ends else None
+
+
 def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
+    speaking.claim(obj)
     key = obj.data.shape_keys
     actions = speaking.our_actions(obj)
     for action in actions:
@@ -38,14 +55,15 @@ def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
             bpy.data.actions.remove(action)
     for action in [a for a in bpy.data.actions if a.get(BAKED_PROP) == obj.name and a.users == 0]:
         bpy.data.actions.remove(action)
+    if not speaking.our_actions(obj):
+        rest.restore(key)
     return len(actions)
-
-
-BAKED_PROP = "speech_baked"
 
 
 def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Action:
     """Flatten the face's evaluated shape-key animation into one action, made active; our strips are muted."""
+    speaking.check_target(obj)
+    speaking.claim(obj)
     key = obj.data.shape_keys
     if key is None or key.animation_data is None or not speaking.our_actions(obj):
         raise speaking.TargetError(f"'{obj.name}' has no spoken lines to bake")
@@ -65,6 +83,7 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object) -> bpy.types.Actio
     action = api.bake_nla_to_action(key, speaking.fit(f"Speech {obj.name} (baked)"), scene)
     action[BAKED_PROP] = obj.name
     action[api.OWNER_PROP] = True
+    edits.stamp(action)  # a hand-edited bake is kept when a new line drops the bake
     for track in anim.nla_tracks:
         for strip in track.strips:
             if strip.action is not None and strip.action.name_full in ours:

@@ -10,7 +10,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import core
 from ..props import rule_tables
-from . import live, speaking
+from . import live, manage, speaking
 
 TABLES = [("rules", "Coarticulation", ""), ("visemes", "Visemes", ""), ("emotions", "Emotions", ""),
           ("constraints", "Constraints", "")]
@@ -295,6 +295,7 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     name = speaking.fit(f"{obj.name} (no coarticulation)")
     old = bpy.data.objects.get(name)
     if old is not None and old.get(live.AB_PROP):
+        manage.clear_lines(context.scene, old, linked=False)  # its own lines, not the original's
         bpy.data.objects.remove(old)
     copy = obj.copy()
     copy.data = obj.data.copy()
@@ -304,27 +305,15 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
         collection.objects.link(copy)
     width = max(obj.dimensions.x, 0.1)
     copy.location.x = obj.location.x + 1.3 * width
-    key = copy.data.shape_keys
-    # the copied Key points at the original's strips and actions: give it lines of its own
-    if key.animation_data is not None:
-        for track in list(key.animation_data.nla_tracks):
-            key.animation_data.nla_tracks.remove(track)
-    for action in speaking.our_actions(obj):
+    # the copied Key plays the original's actions: claim gives the twin private copies of its lines (their
+    # sound strips, markers and WAVs stay the original's), then they are re-animated with the twin's rules
+    speaking.claim(copy)
+    for action in speaking.our_actions(copy):
         if live.PROP_UTTERANCE not in action:
             continue
-        new = action.copy()
-        new.name = speaking.fit(action.name.replace(f"Speech {obj.name}", f"Speech {copy.name}", 1))
-        new[speaking.PROP_OBJECT] = copy.name
-        new[speaking.PROP_SOUND] = ""
-        new[speaking.PROP_MARKERS] = []
-        start = float(action.get(speaking.PROP_START, 1.0))
-        from . import blender_api as api
-
-        api.place_nla_strip(key, new, start, speaking.TRACK_NAME,
-                            speaking.fit(f"{speaking.STRIP_PREFIX}{int(round(start))}: A/B"))
         try:
-            live.reanimate_action(copy, new, rule_tables.rulebook(context.scene),
-                                  live.current_settings(context.scene, live.stored_settings(new), copy))
+            live.reanimate_action(copy, action, rule_tables.rulebook(context.scene),
+                                  live.current_settings(context.scene, live.stored_settings(action), copy))
         except core.SpeechError as exc:
             print(f"Expressive Speech: {exc}")
     return copy

@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 import bpy
 
 from .. import core
+from . import baked, edits, owner, rest
 from . import blender_api as api
 from .lines import (MARKER_PREFIX, PROP_MARKER_FRAMES, PROP_MARKERS, PROP_OBJECT, PROP_SOUND, PROP_START,
-                    PROP_TEXT, STRIP_PREFIX, TRACK_NAME, TargetError, fit, forget_line, our_actions,
+                    PROP_TEXT, PROP_WAV, STRIP_PREFIX, TRACK_NAME, TargetError, claim, fit, forget_line, our_actions,
                     shape_key_names, store, temp_audio_dir)
 
 TYPE_CHECKING = False
@@ -24,6 +25,7 @@ if TYPE_CHECKING:
     from ..core import Performance, Settings
 
 LABEL_CHARS = 40
+MAX_FRAME = 1048574  # Blender's frame range (MAXFRAME; MINAFRAME is its negative)
 
 
 @dataclass
@@ -70,7 +72,22 @@ def check_target(obj: bpy.types.Object | None) -> bpy.types.Object:
         raise TargetError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh with shape keys")
     if not shape_key_names(obj):
         raise TargetError(f"'{obj.name}' has no shape keys to animate (try Add ▸ Mesh ▸ Demo Head)")
+    linked = next((i for i in (obj, obj.data, obj.data.shape_keys)
+                   if i.library is not None or i.override_library is not None), None)
+    if linked is not None:
+        lib = linked.library or linked.override_library.reference.library
+        where = f" from '{lib.filepath}'" if lib is not None else ""
+        raise TargetError(f"'{obj.name}' is linked{where}: its shape keys cannot keep animation in this file; "
+                          "speak on the face in its own .blend, or make it local (Object ▸ Relations ▸ Make Local)")
     return obj
+
+
+def check_frames(first: float, last: float | None = None) -> None:
+    """A TargetError when a line would start (or end) outside Blender's frame range; checked before writing."""
+    for frame in (first, first if last is None else last):
+        if not -MAX_FRAME <= frame <= MAX_FRAME:
+            raise TargetError(f"start frame {first:.0f} puts the line outside Blender's frame range "
+                              f"(−{MAX_FRAME}…{MAX_FRAME}); nothing was written")
 
 
 class FaceOperator:
@@ -168,6 +185,7 @@ def speak_on(scene: bpy.types.Scene, obj: bpy.types.Object, text: str, settings:
     from ..props import rule_tables
 
     check_target(obj)
+    check_frames(float(options.start_frame))
     performance = perform_with(text, settings_for(scene, settings), rule_tables.rulebook(scene), progress, rig)
     return write_performance(scene, obj, performance, options, window_manager, meshes)
 
@@ -185,8 +203,14 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
                       options: SpeakOptions, window_manager=None, meshes=None) -> SpeakResult:
     from . import character
 
+    check_target(obj)
     key = obj.data.shape_keys
     channels = performance.tracks.channels
+    fps = performance.tracks.fps
+    lead = min([0.0] + [float(f[0]) for f, _v in channels.values() if len(f)])
+    check_frames(float(options.start_frame) + lead,
+                 float(options.start_frame) + max(performance.utterance.duration * fps,
+                                                  *[float(f[-1]) for f, _v in channels.values() if len(f)], 0.0))
     if meshes is None:
         meshes = character.character_meshes(obj, scene=scene)
     followers = character.check_followers([m for m in meshes if m is not obj], channels)
@@ -203,7 +227,6 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
     start = float(options.start_frame)
     at = f"{int(round(start))}"
     strip_name = fit(f"{STRIP_PREFIX}{at}: {label}")
-    fps = performance.tracks.fps
     length = performance.utterance.duration * fps
 
     # audio first: if the file cannot be written, nothing else has been touched
@@ -214,16 +237,22 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
         audio_path, pack = _audio_path(options.audio_folder, obj, performance)
         performance.utterance.save_wav(audio_path)
 
+    claim(obj)  # a duplicate's lines become its own: replacing one never touches the original's
+    warnings = []
+    dropped = baked.unbake(key, our_actions(obj))  # a bake would mask the new line
+    if dropped:
+        warnings.append(dropped)
     # re-speaking on the frame of one of our lines replaces that line (whatever its text)
     replaced = [a for a in our_actions(obj) if abs(float(a.get(PROP_START, -1e9)) - start) < 0.5]
     replacing_sounds = {a.get(PROP_SOUND) for a in replaced if a.get(PROP_SOUND)}
     for action in replaced:
-        forget_line(scene, action)
+        forget_line(scene, action, keep_files=(os.path.abspath(audio_path),) if audio_path else ())
         api.remove_nla_strips(key, lambda s, a=action: s.action == a, remove_actions=False)
     character.remove_followers([a.get(character.PROP_LINE) for a in replaced if not a.get(character.PROP_FOLLOWS)])
 
     action_name = fit(f"Speech {obj.name} {at}: {label}")
     own = set(shape_key_names(obj))
+    rest.remember(key, [k for k in channels if k in own])  # the user's slider values stay outside the line
     result = api.write_shape_key_action(key, action_name, {k: v for k, v in channels.items() if k in own})
     action = result.action
     action[api.OWNER_PROP] = True
@@ -235,6 +264,8 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
     action[PROP_START] = start
     action.use_fake_user = False
     store(action, performance)
+    edits.stamp(action)
+    action[owner.PROP_FACE] = key[owner.PROP_FACE]
     strip = api.place_nla_strip(key, action, start, TRACK_NAME, strip_name)
     for old in replaced:
         if old != action and old.users == 0:
@@ -249,6 +280,8 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
                                     int(round(start)), sound_name, pack)
         if sound is not None:
             action[PROP_SOUND] = sound.name
+        if not (options.user_audio or options.source_strip):  # ours: deleted with the line
+            action[PROP_WAV] = os.path.abspath(audio_path)
         api.sequencer_scene_setup(window_manager, scene)
     markers = []
     if options.add_markers:
@@ -259,11 +292,11 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
         action[PROP_MARKER_FRAMES] = [m.frame for m in made]
     action[PROP_MARKERS] = markers
     if options.extend_frame_end:
-        api.ensure_frame_end(scene, start + length)
+        rest.extend_end(scene, start + length)
     if options.sync_audio and (audio_path or options.source_strip):
         api.set_playback_sync_audio(scene)
     missing = tuple(sorted(wanted & set(channels) - names))
-    warnings = list(performance.warnings)
+    warnings += list(performance.warnings)
     return SpeakResult(performance, strip, action, sound, audio_path, result.written, missing, result.key_count,
                        warnings, (obj.name, *(m.name for m in driven)))
 
@@ -314,5 +347,5 @@ def core_settings(props, overrides: dict | None = None, obj: bpy.types.Object | 
     return core.Settings.make(**values)
 
 
-__all__ = ["SpeakOptions", "SpeakResult", "TargetError", "core_settings", "find_target",
+__all__ = ["SpeakOptions", "SpeakResult", "TargetError", "check_frames", "claim", "core_settings", "find_target",
            "forget_line", "our_actions", "remember_line", "resolve_rig", "speak_on", "write_performance"]

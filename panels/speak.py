@@ -2,7 +2,7 @@
 
 import bpy
 
-from ..props import scene_settings
+from ..props import hooks, scene_settings
 from .sources import draw_confidence_header, draw_source
 
 
@@ -56,6 +56,16 @@ class SPEECH_PT_speak(_SpeechPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("speech.clear", icon="TRASH")
         row.operator("speech.bake", icon="ACTION")
+        edited = hooks.edited_lines(context.scene)
+        if edited:  # live re-animation leaves lines the animator edited by hand alone
+            box = layout.box()
+            box.label(text=f"{len(edited)} line{'s' * (len(edited) != 1)} edited by hand (not re-animated):",
+                      icon="GREASEPENCIL")
+            for face, action in edited[:8]:
+                row = box.row()
+                row.label(text=f"{face}: {action}")
+                row.operator("speech.reanimate_edited", text="", icon="FILE_REFRESH").line = action
+            box.operator("speech.reanimate_edited", text="Re-animate All Edited", icon="FILE_REFRESH")
         if obj is None or obj.type != "MESH" or not getattr(obj.data, "shape_keys", None):
             box = layout.box()
             box.label(text="Select a mesh with shape keys", icon="INFO")

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 _installed: dict[str, Callable] = {}
-NAMES = ("reanimate", "resolve_rig", "system_voices", "system_voice_search", "audio_strip_search")
+NAMES = ("reanimate", "edited_lines", "resolve_rig", "system_voices", "system_voice_search", "audio_strip_search")
 
 
 def install(**callables: Callable) -> None:
@@ -28,6 +28,12 @@ def reanimate(context, source: str) -> None:
     fn = _installed.get("reanimate")
     if fn is not None:
         fn(context, source)
+
+
+def edited_lines(scene) -> list[tuple[str, str]]:
+    """(face, action) of the spoken lines the animator edited by hand (live re-animation leaves them alone)."""
+    fn = _installed.get("edited_lines")
+    return fn(scene) if fn is not None else []
 
 
 def resolve_rig(obj) -> str:

@@ -80,6 +80,16 @@ def place_nla_strip(
     return strip
 
 
+def retarget_strip(strip: bpy.types.NlaStrip, action: bpy.types.Action) -> None:
+    """Make an NLA strip play another action (a copy of its own), keeping its timing; the KEY slot on 4.4+."""
+    frames = (strip.frame_start, strip.frame_end, strip.action_frame_start, strip.action_frame_end)
+    strip.action = action
+    slot = action_slot(action)
+    if slot is not None and strip.action_slot != slot:
+        strip.action_slot = slot
+    strip.action_frame_start, strip.action_frame_end = frames[2], frames[3]
+
+
 def remove_nla_strips(
     key: bpy.types.Key,
     predicate_or_prefix: str | Callable[[bpy.types.NlaStrip], bool],
