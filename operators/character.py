@@ -125,7 +125,6 @@ def write_followers(scene, leader, action, channels, meshes, strip_name: str, st
         sub = {k: v for k, v in channels.items() if k in names}
         if not sub:
             continue
-        lines.claim(m)
         replaced = [a for a in lines.our_actions(m) if abs(float(a.get(lines.PROP_START, -1e9)) - start) < 0.5
                     and a.get(PROP_LINE) != line_id]
         for old in replaced:

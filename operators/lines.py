@@ -65,13 +65,20 @@ def our_actions(obj: bpy.types.Object) -> list[bpy.types.Action]:
             and (a.name_full in placed or (a.get(PROP_OBJECT) == obj.name and a.users == 0))]
 
 
-def claim(obj: bpy.types.Object) -> list[bpy.types.Action]:
-    """Make ``obj`` a face of its own before writing for it (a duplicate's lines become private copies)."""
-    if obj is None or obj.type != "MESH":
-        return []
-    copied = owner.claim(obj, _detach, lambda a: _copy_name(obj, a))
-    for action in our_actions(obj):
-        action[PROP_OBJECT] = obj.name
+def claim(obj: bpy.types.Object | None = None) -> list[bpy.types.Action]:
+    """Before writing for a face: make every face in the file (``obj`` first) one of its own, so a duplicate's
+    lines become private copies and rewriting one face's line never changes what another plays."""
+    faces = [o for o in bpy.data.objects if o.type == "MESH" and getattr(o.data, "shape_keys", None) is not None
+             and o.library is None and o.data.shape_keys.library is None]
+    if obj is not None and obj in faces:
+        faces.remove(obj)
+        faces.insert(0, obj)
+    copied = []
+    for face in faces:
+        copied += owner.claim(face, _detach, lambda a, f=face: _copy_name(f, a))
+        for action in our_actions(face):
+            if action.get(PROP_OBJECT) != face.name:
+                action[PROP_OBJECT] = face.name
     return copied
 
 

@@ -48,11 +48,11 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
 def lines_of(scene: bpy.types.Scene, claimed: bool = True):
     """(object, action) for every spoken line of a face in the scene (each face claimed first: a duplicate's
     lines become its own)."""
+    if claimed:
+        claim()
     for obj in scene.objects:
         if obj.type != "MESH" or getattr(obj.data, "shape_keys", None) is None:
             continue
-        if claimed and obj.library is None and obj.data.shape_keys.library is None:
-            claim(obj)
         for action in our_actions(obj):
             if PROP_UTTERANCE in action:
                 yield obj, action

@@ -37,7 +37,6 @@ def _last_line_end(scene: bpy.types.Scene) -> float | None:
 
 
 def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
-    speaking.claim(obj)
     key = obj.data.shape_keys
     actions = speaking.our_actions(obj)
     for action in actions:

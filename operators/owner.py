@@ -94,4 +94,12 @@ def claim(obj: bpy.types.Object, detach: Callable[[bpy.types.Action, dict], None
         if foreign:  # the original face's line: its sound, markers and WAV stay with it
             detach(action, new_lines)
         action[PROP_FACE] = fid
+    anim = key.animation_data
+    active = anim.action if anim is not None else None
+    if active is not None and active.get(api.OWNER_PROP) and active.users - active.use_fake_user > 1:
+        new = active.copy()  # a bake the copy shares: a re-bake of one face must not change the other
+        new.name = rename(active)
+        new.use_fake_user = False
+        api.assign_active_action(anim, new)
+        copied.append(new)
     return copied

@@ -5,8 +5,8 @@ The one place that knows Blender versions; callers import this package (`from . 
 """
 
 from .actions import WriteResult, action_fcurves, action_slot, write_shape_key_action
-from .nla import (_all_fcurve_collections, animated_shape_keys, bake_nla_to_action, place_nla_strip,
-                  remove_nla_strips, retarget_strip)
+from .nla import (_all_fcurve_collections, animated_shape_keys, assign_active_action, bake_nla_to_action,
+                  place_nla_strip, remove_nla_strips, retarget_strip)
 from .scene import (add_markers, configure_still_output, configure_video_output, ensure_frame_end, remove_markers,
                     set_playback_sync_audio)
 from .sequencer import (_strips, add_sound_strip, remove_sound_strips, sequencer_scene_setup,
@@ -15,7 +15,7 @@ from .versions import (GROUP_NAME, OWNER_PROP, _shape_data_path, _shape_name_fro
                        audio_available, has_slotted_actions, version_at_least)
 
 __all__ = ["GROUP_NAME", "OWNER_PROP", "WriteResult", "action_fcurves", "action_slot", "add_markers",
-           "add_shape_key", "add_sound_strip", "animated_shape_keys", "audio_available", "bake_nla_to_action",
+           "add_shape_key", "add_sound_strip", "assign_active_action", "animated_shape_keys", "audio_available", "bake_nla_to_action",
            "configure_still_output", "configure_video_output", "ensure_frame_end", "has_slotted_actions",
            "place_nla_strip", "remove_markers", "remove_nla_strips", "remove_sound_strips", "retarget_strip", "sequencer_scene_setup",
            "set_playback_sync_audio", "sound_strip_audio_start", "strip_frame_range", "version_at_least",

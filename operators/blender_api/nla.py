@@ -90,6 +90,14 @@ def retarget_strip(strip: bpy.types.NlaStrip, action: bpy.types.Action) -> None:
     strip.action_frame_start, strip.action_frame_end = frames[2], frames[3]
 
 
+def assign_active_action(anim_data: bpy.types.AnimData, action: bpy.types.Action | None) -> None:
+    """Make ``action`` the active action of a Key's animation data (with its KEY slot on 4.4+)."""
+    anim_data.action = action
+    slot = action_slot(action) if action is not None else None
+    if slot is not None and hasattr(anim_data, "action_slot"):
+        anim_data.action_slot = slot
+
+
 def remove_nla_strips(
     key: bpy.types.Key,
     predicate_or_prefix: str | Callable[[bpy.types.NlaStrip], bool],
