@@ -229,11 +229,12 @@ def test_lines_spoken_after_bake_show_and_baked_lines_play_once(head):
     first = _values(head, range(1, 20))
     assert bpy.ops.speech.bake() == {"FINISHED"}
     np.testing.assert_allclose(_values(head, range(1, 20)), first, atol=2e-3)
-    solo = core.perform("Bob", core.Settings.make(fps=bpy.context.scene.render.fps))
-    assert bpy.ops.speech.speak(text="Bob", start_frame=80) == {"FINISHED"}
+    solo = core.perform("soon", core.Settings.make(fps=bpy.context.scene.render.fps))
+    assert bpy.ops.speech.speak(text="soon", start_frame=80) == {"FINISHED"}  # the shapes the bake holds
     names = [kb.name for kb in key.key_blocks]
     frames = np.arange(0, int(solo.tracks.frame_end))
     got = _values(head, [80 + int(f) for f in frames])
+    assert max(v.max() for _f, v in solo.tracks.channels.values()) > 0.3
     for shape in solo.tracks.channels:
         if shape in names:
             np.testing.assert_allclose(got[:, names.index(shape)], solo.tracks.evaluate(shape, frames), atol=2e-3)
