@@ -31,7 +31,7 @@ def make_mesh(name, keys, parent=None, active=True):
     bpy.context.scene.collection.objects.link(obj)
     obj.shape_key_add(name="Basis")
     for k in keys:
-        obj.shape_key_add(name=k, from_mix=False)
+        api.add_shape_key(obj, k)  # at value 0, as a rig's sliders rest (Blender 5.x's shape_key_add gives 1)
     if parent is not None:
         obj.parent = parent
     if active:
@@ -308,7 +308,7 @@ def test_selected_meshes_are_the_character(scene):
 def test_character_uses_head_table(scene):
     head, teeth, eyes, lashes, other = _character(scene)
     teeth.data.shape_keys.key_blocks["jawOpen"].name = "JawDrop"
-    head.shape_key_add(name="JawDrop", from_mix=False)
+    api.add_shape_key(head, "JawDrop")
     assert bpy.ops.speech.rig_table_setup(preset="arkit") == {"FINISHED"}
     for e in head.expressive_speech_rig.entries:
         if e.key == "jawOpen":
