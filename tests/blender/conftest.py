@@ -19,6 +19,17 @@ if importlib.util.find_spec("bpy") is None:
 else:
     import bpy
 
+    def pytest_sessionfinish(session, exitstatus):
+        """Let bpy be freed at exit. PyPI bpy 4.5 hangs in its static destructors (the audio device's
+        delayed-close thread still waits on the condition variable being destroyed) unless the bpy module is
+        freed during interpreter teardown, which stops that thread. typing's caches outlive the teardown and,
+        through hypothesis' strategy classes (SearchStrategy[Rule] and the like), reach the data-safety state
+        machine's rules, their module's globals and so bpy: empty them once the tests are done."""
+        import typing
+
+        for clear in getattr(typing, "_cleanups", ()):
+            clear()
+
     @pytest.fixture
     def addon():
         """A factory-empty scene with the add-on registered (unregistered after: PyPI bpy 4.5 hangs at exit
