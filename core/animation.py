@@ -7,20 +7,22 @@ acceleration and deceleration), which Blender reproduces exactly with
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .animation_settings import AnimationSettings, SettingsError
 from .expressions import EXPRESSION_SHAPES, MOODS, ExpressionRules, emotion_keys
+from .gesture_rules import GestureRules, load_gestures
+from .gestures import BLINK_SHAPE, CLOSURE_PHONES, blink_times, gesture_track, vowel_test
 from .rig import ABSTRACT_CHANNELS, RigPreset
 from .script import Script
 from .visemes import MOUTH_SHAPES, MouthTrack, Segment
 
-CLOSURE_PHONES = frozenset({"b", "m", "p"})  # a lip closure is never merged away
+# CLOSURE_PHONES (b m p): a lip closure is never merged away, and no blink covers one
 SILENCE_EDGE = 0.06   # s: a long pause closes the mouth this soon after speech stops
 TOLERANCE = 1e-4      # values closer than this count as equal (sparse keys)
+N_FACE = len(MOUTH_SHAPES) + len(EXPRESSION_SHAPES)  # rig-matrix rows before the gesture channels
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,8 @@ class ShapeTracks:
     channels: dict[str, tuple[np.ndarray, np.ndarray]]
     missing: tuple[str, ...] = ()     # abstract shapes used but driving no key of the rig
     mouth_channels: tuple[str, ...] = field(default=())
+    # the head-bone hook: rows of (frame, pitch, yaw, roll) in degrees, pitch down positive; empty = no motion
+    head: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     @property
     def frame_end(self) -> float:
@@ -152,8 +156,10 @@ def rig_mouth_track(track: MouthTrack, rig: RigPreset) -> MouthTrack:
 
 
 def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, expressions: ExpressionRules,
-                 rig: RigPreset, settings: AnimationSettings) -> ShapeTracks:
-    """The whole shape-track stage: keys, rig mapping, clamping and sparsification.
+                 rig: RigPreset, settings: AnimationSettings, *, utterance=None,
+                 gestures: GestureRules | None = None) -> ShapeTracks:
+    """The whole shape-track stage: keys, rig mapping, clamping and sparsification; brows, gaze and blinks
+    from the speech (``utterance``: its stress marks or, for a recording, its pitch and energy).
 
     With a rig that has a [phones] table the mouth is keyed and eased in the rig's own key space (the table's
     phones show its shapes); otherwise in the abstract shapes, mapped to the rig at the end."""
@@ -213,11 +219,11 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
             else np.zeros(len(MOUTH_SHAPES), bool)
         expr_used = np.abs(expr).max(axis=0) > TOLERANCE if len(grid) else np.zeros(len(EXPRESSION_SHAPES), bool)
         used = np.flatnonzero(np.concatenate([mouth_used, expr_used]))
-        values = np.clip(mouth + expr @ rig.matrix[len(MOUTH_SHAPES):], 0.0, 1.0)
+        values = np.clip(mouth + expr @ rig.matrix[len(MOUTH_SHAPES):N_FACE], 0.0, 1.0)
     else:
         abstract = np.hstack([mouth, expr])
         used = np.flatnonzero(np.abs(abstract).max(axis=0) > TOLERANCE) if len(grid) else np.array([], int)
-        values = np.clip(abstract @ rig.matrix, 0.0, 1.0)
+        values = np.clip(abstract @ rig.matrix[:N_FACE], 0.0, 1.0)
     missing = tuple(ABSTRACT_CHANNELS[i] for i in used if unmapped[i])
     channels = {}
     for c, key in enumerate(rig.keys):
@@ -226,30 +232,53 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
             continue
         keep = np.ones(len(v), bool) if settings.per_frame else _significant(v)
         channels[key] = (grid[keep].astype(np.float64), v[keep].astype(np.float32))
+    rules = gestures or load_gestures()
+    head = np.zeros((0, 4))
+    if settings.gestures:
+        gest = gesture_track(script, track, utterance, rules, settings.gesture_strength, vowel_test())
+        head = _gesture_channels(channels, gest, rig, fps, settings, grid if settings.per_frame else None)
     if settings.blinks and rig.blink:
-        _add_blinks(channels, blink_keys(script.text, duration, fps, settings.snap),
+        times = blink_times(script, track, duration, rules, fps, settings.anticipation)
+        _add_blinks(channels, blink_keys(times, fps, settings.snap),
                     tuple(dict.fromkeys(rig.blink.values())), grid if settings.per_frame else None)
     drives = rig.matrix[:len(MOUTH_SHAPES)].any(axis=0)
     for segments in rig.phones.values():
         drives = drives | np.any([s.weights != 0 for s in segments], axis=0)
     mouth_keys = tuple(k for c, k in enumerate(rig.keys) if drives[c])
-    return ShapeTracks(fps, duration, channels, missing, mouth_keys)
+    return ShapeTracks(fps, duration, channels, missing, mouth_keys, head)
+
+
+def _gesture_channels(channels: dict, gest, rig: RigPreset, fps: float, settings: AnimationSettings,
+                      grid) -> np.ndarray:
+    """Brow and gaze keys added onto the rig keys they map to (over any expression on them); the head rows."""
+    frames = gest.times * fps
+    values = np.hstack([gest.values, gest.head])
+    if settings.snap and len(frames):
+        frames, values = _dedupe(np.round(frames), values)
+    n = gest.values.shape[1]
+    mapped = values[:, :n] @ rig.matrix[N_FACE:]
+    for c in np.flatnonzero(rig.matrix[N_FACE:].any(axis=0)):
+        v = mapped[:, c]
+        if len(v) and np.abs(v).max() > TOLERANCE:
+            keep = _significant(v)
+            _add_blinks(channels, (frames[keep], v[keep]), (rig.keys[c],), grid, add=True)
+    head = values[:, n:]
+    if not len(frames) or np.abs(head).max() <= TOLERANCE:
+        return np.zeros((0, 4))
+    return np.column_stack([frames, head])
 
 
 # a blink: lids close in ~80 ms, hold briefly, open in ~150 ms (seconds from the blink's moment)
 BLINK_SHAPE = ((-0.05, 0.0), (0.03, 1.0), (0.07, 1.0), (0.22, 0.0))
 
 
-def blink_keys(text: str, duration: float, fps: float, snap: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Blink key frames and values for a line: every 2–5 s, the same for the same text."""
-    rng = np.random.default_rng(zlib.crc32(text.encode("utf-8")))
+def blink_keys(times, fps: float, snap: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Blink key frames and values for blinks at ``times`` (s; see :func:`.gestures.blink_times`)."""
     frames, values = [], []
-    t = rng.uniform(0.4, 1.5)
-    while t + BLINK_SHAPE[-1][0] < duration:
+    for t in times:
         for dt, v in BLINK_SHAPE:
             frames.append((t + dt) * fps)
             values.append(v)
-        t += rng.uniform(2.0, 5.0)
     f = np.array(frames)
     if snap and len(f):
         f = np.round(f)
@@ -260,8 +289,9 @@ def blink_keys(text: str, duration: float, fps: float, snap: bool) -> tuple[np.n
     return f, v
 
 
-def _add_blinks(channels: dict, blink: tuple[np.ndarray, np.ndarray], keys: tuple[str, ...], grid) -> None:
-    """Blink keys onto the blink shape keys, on top of whatever expressions already drive them."""
+def _add_blinks(channels: dict, blink: tuple[np.ndarray, np.ndarray], keys: tuple[str, ...], grid,
+                add: bool = False) -> None:
+    """Blink (``add``: gesture) keys onto shape keys, over (the max of, or added to) what already drives them."""
     bf, bv = blink
     if not len(bf):
         return
@@ -271,11 +301,12 @@ def _add_blinks(channels: dict, blink: tuple[np.ndarray, np.ndarray], keys: tupl
             frames = np.union1d(f0, bf) if grid is None else f0
             old = ease_eval(f0, v0[:, None].astype(float), frames)[:, 0]
             new = ease_eval(bf, bv[:, None], frames)[:, 0]
-            channels[key] = (frames, np.maximum(old, new).astype(np.float32))
+            both = np.clip(old + new, 0.0, 1.0) if add else np.maximum(old, new)
+            channels[key] = (frames, both.astype(np.float32))
         else:
             frames = bf if grid is None else grid
             values = bv if grid is None else ease_eval(bf, bv[:, None], grid)[:, 0]
-            channels[key] = (frames.astype(np.float64), values.astype(np.float32))
+            channels[key] = (frames.astype(np.float64), np.clip(values, 0.0, 1.0).astype(np.float32))
 
 
 def _dedupe(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -24,13 +24,16 @@ class AnimationSettings:
     emotion_ramp: float = 0.25   # s: length of a transition between emotions
     per_frame: bool = False      # one key per frame (game engines) instead of sparse keys
     snap: bool = True            # keys on whole frames
-    blinks: bool = False         # natural blinks (every 2–5 s) on the rig's blink keys
+    blinks: bool = True          # blinks at phrase boundaries and every 2–6 s on the rig's blink keys
+    gestures: bool = True        # brows, eye darts and head nods from the speech (rules/gestures.toml)
+    gesture_strength: float = 1.0
 
     def validate(self) -> None:
         checks = [("fps", self.fps, 1.0, 1000.0), ("strength", self.strength, 0.0, 2.0),
                   ("expression_strength", self.expression_strength, 0.0, 2.0),
                   ("min_hold", self.min_hold, 0.0, 1.0), ("anticipation", self.anticipation, -0.5, 0.5),
-                  ("emotion_ramp", self.emotion_ramp, 0.001, 5.0)]
+                  ("emotion_ramp", self.emotion_ramp, 0.001, 5.0),
+                  ("gesture_strength", self.gesture_strength, 0.0, 2.0)]
         for name, value, lo, hi in checks:
-            if not isinstance(value, (int, float)) or not lo <= value <= hi:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise SettingsError(f"{name} = {value!r} is outside [{lo:g}, {hi:g}]")

@@ -139,7 +139,8 @@ def animate(script: Script, utterance: Utterance, settings: Settings | None = No
     mouth = mouth_track(utterance.phones, rules.visemes)
     shaped = coarticulate(mouth, table) if settings.coarticulation else mouth
     onsets = [w.start for w in utterance.words]
-    tracks = build_tracks(script, shaped, onsets, utterance.duration, rules.expressions, rig, settings.animation)
+    tracks = build_tracks(script, shaped, onsets, utterance.duration, rules.expressions, rig, settings.animation,
+                          utterance=utterance)
     warnings = list(utterance.warnings)
     if tracks.missing:
         warnings.append(f"rig preset {rig.name!r} maps no shape key for: {', '.join(tracks.missing)}")

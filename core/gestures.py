@@ -1,0 +1,286 @@
+"""Upper face and eyes from the speech: brow raises at stresses and questions, head nods, blinks, gaze.
+
+Everything is a sum of eased pulses (rise, hold, fall) keyed at the pulses' corners; the rules are
+rules/gestures.toml (:mod:`.gesture_rules`)."""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Sequence
+
+import numpy as np
+
+from .gesture_rules import BROW_CHANNELS, GAZE_CHANNELS, GESTURE_CHANNELS, HEAD_AXES, GestureRules
+from .script import Script
+from .visemes import MouthTrack
+
+CLOSURE_PHONES = frozenset({"b", "m", "p"})
+OWN_ENGINES = ("espeak", "silent")  # backends whose phones carry the engine's own stress marks
+# a blink: lids close in ~80 ms, hold briefly, open in ~150 ms (seconds from the blink's moment)
+BLINK_SHAPE = ((-0.05, 0.0), (0.03, 1.0), (0.07, 1.0), (0.22, 0.0))
+_CH = {name: i for i, name in enumerate(GESTURE_CHANNELS + HEAD_AXES)}
+
+
+@dataclass(frozen=True)
+class Pulse:
+    """Rise t0→t1, hold to t2, fall to t3, by ``amount`` on ``channel``."""
+
+    channel: str
+    t0: float
+    t1: float
+    t2: float
+    t3: float
+    amount: float
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        up = np.clip((t - self.t0) / max(self.t1 - self.t0, 1e-9), 0.0, 1.0)
+        down = np.clip((t - self.t2) / max(self.t3 - self.t2, 1e-9), 0.0, 1.0)
+        ease = lambda u: 0.5 - 0.5 * np.cos(np.pi * u)  # noqa: E731
+        return self.amount * (ease(up) - ease(down))
+
+
+@dataclass(frozen=True)
+class GestureTrack:
+    """Keys in seconds: ``values`` over GESTURE_CHANNELS (weights), ``head`` pitch/yaw/roll (degrees)."""
+
+    times: np.ndarray
+    values: np.ndarray
+    head: np.ndarray
+
+    def channel(self, name: str) -> np.ndarray:
+        return self.values[:, GESTURE_CHANNELS.index(name)]
+
+
+@lru_cache(maxsize=1)
+def vowel_test():
+    """The bundled phone set's vowel test (which phones can carry an accent in a recording)."""
+    from .phonemes import load_phoneset
+
+    return load_phoneset().is_vowel
+
+
+def word_spans(track: MouthTrack, n_words: int) -> list[tuple[float, float] | None]:
+    spans: list[tuple[float, float] | None] = [None] * n_words
+    for mp in track:
+        if mp.word is not None and 0 <= mp.word < n_words:
+            s = spans[mp.word]
+            spans[mp.word] = (mp.start, mp.end) if s is None else (min(s[0], mp.start), max(s[1], mp.end))
+    return spans
+
+
+def sentence_ends(script: Script) -> list[tuple[int, bool]]:
+    """(word index, is a question) for each word that ends a sentence; the last word always does."""
+    out = []
+    for i, w in enumerate(script.words):
+        nxt = script.words[i + 1].start if i + 1 < len(script.words) else len(script.text)
+        tail = w.text[len(w.text.rstrip("?!.…,;:\"')»”’)")):] + script.text[w.end:nxt]  # words keep their punctuation
+        if "?" in tail:
+            out.append((i, True))
+        elif any(c in tail for c in ".!…") or i == len(script.words) - 1:
+            out.append((i, False))
+    return out
+
+
+def acoustic_stress(samples: np.ndarray, sample_rate: int, spans: Sequence[tuple[float, float]],
+                    threshold: float) -> list[float]:
+    """Per vowel span: accent strength in [0, 1] from the recording's own energy and F0 (0 = unaccented).
+
+    A vowel is accented when its z-scored log RMS + z-scored F0 exceeds ``threshold`` and both neighbours'."""
+    n = len(spans)
+    if n == 0 or samples.size == 0:
+        return [0.0] * n
+    energy, f0 = np.zeros(n), np.zeros(n)
+    for k, (a, b) in enumerate(spans):
+        seg = samples[int(a * sample_rate):max(int(b * sample_rate), int(a * sample_rate) + 1)].astype(float)
+        energy[k] = np.log(np.sqrt(np.mean(seg ** 2)) + 1e-6)
+        f0[k] = _pitch(seg, sample_rate)
+    voiced = f0 > 0
+    z = _z(energy)
+    if voiced.sum() >= 2:
+        zf = np.zeros(n)
+        zf[voiced] = _z(f0[voiced])
+        z = z + zf
+    out = []
+    for k in range(n):
+        left = z[k - 1] if k > 0 else -np.inf
+        right = z[k + 1] if k + 1 < n else -np.inf
+        hit = z[k] > threshold and z[k] >= left and z[k] >= right
+        out.append(float(np.clip(z[k] / (2 * threshold), 0.5, 1.0)) if hit else 0.0)
+    return out
+
+
+def _z(x: np.ndarray) -> np.ndarray:
+    sd = x.std()
+    return (x - x.mean()) / sd if sd > 1e-9 else np.zeros_like(x)
+
+
+def _pitch(seg: np.ndarray, sr: int, lo: float = 60.0, hi: float = 400.0) -> float:
+    """F0 of a vowel by autocorrelation of its middle 40 ms (0 when unvoiced)."""
+    n = int(0.04 * sr)
+    if len(seg) > n:
+        mid = len(seg) // 2
+        seg = seg[mid - n // 2: mid + n // 2]
+    seg = seg - seg.mean()
+    lag_lo, lag_hi = int(sr / hi), int(sr / lo)
+    if len(seg) <= lag_hi + 1 or not seg.any():
+        return 0.0
+    ac = np.correlate(seg, seg, "full")[len(seg) - 1:]
+    lag = lag_lo + int(np.argmax(ac[lag_lo:lag_hi]))
+    return sr / lag if ac[lag] > 0.3 * ac[0] else 0.0
+
+
+def accents(utterance, rules: GestureRules, vowel) -> list[tuple[float, float, int | None]]:
+    """(time of the vowel's middle, strength, word) per accented vowel: the engine's stress marks, or for
+    audio from elsewhere (a recording, a system voice) the recording's own pitch and energy peaks."""
+    if utterance is None:
+        return []
+    vowels = [p for p in utterance.phones if p.phone != "sil" and (p.stress is not None or vowel(p.phone))]
+    if utterance.has_audio and utterance.backend not in OWN_ENGINES:
+        strengths = acoustic_stress(utterance.samples, utterance.sample_rate, [(p.start, p.end) for p in vowels],
+                                    rules.acoustic_threshold)
+    else:
+        strengths = [{"primary": 1.0, "secondary": rules.secondary}.get(p.stress or "", 0.0) for p in vowels]
+    found = [((p.start + p.end) / 2, s, p.word) for p, s in zip(vowels, strengths) if s > 0]
+    kept: list[tuple[float, float, int | None]] = []
+    for a in found:  # of two accents closer than min_gap the stronger moves the brows
+        if kept and a[0] - kept[-1][0] < rules.accent_gap:
+            if a[1] > kept[-1][1]:
+                kept[-1] = a
+            continue
+        kept.append(a)
+    return kept
+
+
+def _pauses(track: MouthTrack, least: float) -> list[tuple[float, float]]:
+    return [(mp.start, mp.end) for mp in track if mp.phone == "sil" and mp.end - mp.start >= least]
+
+
+def _word_at(spans: list[tuple[float, float] | None], t: float) -> int | None:
+    best = None
+    for i, s in enumerate(spans):
+        if s is not None and (best is None or s[0] <= t):
+            best = i
+    return best
+
+
+def _relax(p: Pulse, pauses: list[tuple[float, float]], relax: float) -> Pulse:
+    """A pulse still up when a pause starts is back at rest ``relax`` s into it."""
+    for a, _ in pauses:
+        if p.t1 <= a < p.t3:
+            t2 = max(p.t1, min(p.t2, a))
+            return Pulse(p.channel, p.t0, p.t1, t2, max(t2 + 0.02, min(p.t3, a + relax)), p.amount)
+    return p
+
+
+def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRules, strength: float = 1.0,
+                  vowel=lambda phone: False) -> GestureTrack:
+    """Brow, gaze and head keys for a line: accents, sentence ends, pause relaxing, phrase-start eye darts."""
+    spans = word_spans(track, len(script.words))
+
+    def mood(word: int | None):
+        w = script.words[word] if word is not None and word < len(script.words) else None
+        return rules.emotion(w.emotion, w.weight) if w else rules.emotion("neutral", 0.0)
+
+    pulses: list[Pulse] = []
+    for t, s, word in accents(utterance, rules, vowel):
+        e = mood(word)
+        a, r = rules.attack / e.speed, rules.release / e.speed
+        for ch, amount in (("browInnerUp", rules.accent_raise * e.lift), ("browOuterUp", rules.accent_raise * e.lift),
+                           ("browDown", e.lower), ("pitch", rules.nod)):
+            if amount:
+                pulses.append(Pulse(ch, t - a, t, t, t + r, amount * s * e.motion))
+    pauses = _pauses(track, rules.pause_min)
+    pulses = [_relax(p, pauses, rules.pause_relax) for p in pulses]
+    for i, question in sentence_ends(script):
+        if spans[i] is None:
+            continue
+        start, end = spans[i]
+        e = mood(i)
+        if question:
+            for ch in ("browInnerUp", "browOuterUp"):
+                pulses.append(Pulse(ch, start, (start + end) / 2, end + rules.question_hold,
+                                    end + rules.question_hold + rules.release, rules.question_raise * e.motion))
+        else:
+            hold = end + rules.statement_hold
+            pulses.append(Pulse("browDown", end - 0.15, end, hold, hold + rules.release,
+                                rules.statement_lower * e.motion))
+            pulses.append(Pulse("pitch", end - 0.2, end, hold, hold + rules.release, rules.statement_head * e.motion))
+    pulses += _gaze(script, track, spans, rules, mood)
+    corners = sorted({max(c, 0.0) for p in pulses for c in (p.t0, p.t1, p.t2, p.t3)})
+    times = np.array(corners, dtype=float)
+    out = np.zeros((len(times), len(_CH)))
+    for p in pulses:
+        out[:, _CH[p.channel]] += p.at(times)
+    n = len(GESTURE_CHANNELS)
+    return GestureTrack(times, np.clip(out[:, :n] * strength, 0.0, 1.0), out[:, n:] * strength)
+
+
+def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -> list[Pulse]:
+    """Small saccades at phrase starts (the line's first word, after each pause), the same for the same text."""
+    rng = np.random.default_rng(zlib.crc32(script.text.encode("utf-8")) ^ 0x5EED)
+    speech = [mp for mp in track if mp.phone != "sil"]
+    if not speech:
+        return []
+    starts = [speech[0].start] + [b for a, b in _pauses(track, rules.blink_pause) if a > speech[0].start]
+    out = []
+    for t in starts:
+        go, angle = rng.random(), rng.uniform(0, 2 * np.pi)
+        amp, hold = rng.uniform(rules.gaze_min, rules.gaze_max), rng.uniform(rules.gaze_hold_min, rules.gaze_hold_max)
+        if go >= rules.gaze_chance:
+            continue
+        amp *= mood(_word_at(spans, t)).motion
+        t0 = max(t - 0.05, 0.0)
+        x, y = amp * np.cos(angle), 0.6 * amp * np.sin(angle)
+        for ch, v in (("eyeLookRight", x), ("eyeLookLeft", -x), ("eyeLookUp", y), ("eyeLookDown", -y)):
+            if v > 0:
+                out.append(Pulse(ch, t0, t0 + 0.05, t0 + 0.05 + hold, t0 + 0.17 + hold, float(v)))
+    return out
+
+
+def blink_times(script: Script, track: MouthTrack, duration: float, rules: GestureRules, fps: float,
+                anticipation: float = 0.0) -> list[float]:
+    """Blink moments: at phrase boundaries and every min–max interval (shorter when fearful or angry), never
+    closer than min_gap, shifted off any b/m/p frame; the same for the same text."""
+    rng = np.random.default_rng(zlib.crc32(script.text.encode("utf-8")))
+    spans = word_spans(track, len(script.words))
+    speech = [mp for mp in track if mp.phone != "sil"]
+    first = speech[0].start if speech else 0.0
+    phrase = sorted(a + 0.05 for a, _ in _pauses(track, rules.blink_pause) if a > first)
+    closures = [(mp.start - anticipation, mp.end - anticipation) for mp in track if mp.phone in CLOSURE_PHONES]
+    lo, hi = BLINK_SHAPE[0][0], BLINK_SHAPE[-1][0]
+
+    def rate(t: float) -> float:
+        w = _word_at(spans, t)
+        return rules.emotion(script.words[w].emotion, script.words[w].weight).blink_rate if w is not None else 1.0
+
+    def clear(t: float) -> bool:
+        a, b = np.floor((t + lo) * fps), np.ceil((t + hi) * fps)
+        return 0 <= t + lo and t + hi < duration and not any(
+            a <= np.ceil(e * fps) and np.floor(s * fps) <= b for s, e in closures)
+
+    def place(t: float) -> float | None:
+        for k in range(int(0.8 * fps) + 1):
+            for d in ((k,) if k == 0 else (k, -k)):
+                if clear(t + d / fps):
+                    return t + d / fps
+        return None
+
+    out: list[float] = []
+    natural = rng.uniform(0.4, 1.5)
+    i = 0
+    while True:
+        if i < len(phrase) and phrase[i] <= natural:
+            t, i = phrase[i], i + 1
+        else:
+            t = natural
+        if t + hi >= duration:
+            break
+        spot = place(t) if not out or t - out[-1] >= rules.blink_gap else None
+        if spot is not None and (not out or spot - out[-1] >= rules.blink_gap):
+            out.append(spot)
+            natural = spot + rng.uniform(rules.blink_min, rules.blink_max) / rate(spot)
+        elif t == natural:  # try again after the previous blink's gap, or a little later
+            natural = out[-1] + rules.blink_gap if out and t - out[-1] < rules.blink_gap else t + 0.25
+    return out
