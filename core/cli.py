@@ -46,7 +46,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--emotion-ramp", type=float, default=d.emotion_ramp * 1000,
                    help="emotion transition time in ms (default 250)")
     p.add_argument("--per-frame", action="store_true", help="one key per frame instead of sparse keys")
-    p.add_argument("--blinks", action="store_true", help="natural blinks every 2–5 s on the rig's blink keys")
+    p.add_argument("--blinks", action=argparse.BooleanOptionalAction, default=d.blinks,
+                   help="blinks at phrase boundaries and every 2–6 s on the rig's blink keys (default on)")
+    p.add_argument("--gestures", action=argparse.BooleanOptionalAction, default=d.gestures,
+                   help="brows, eye darts and head nods from the speech (rules/gestures.toml; default on)")
+    p.add_argument("--gesture-strength", type=float, default=d.gesture_strength,
+                   help="scales the brows, gaze and head (0–2, default 1)")
     p.add_argument("--no-coarticulation", action="store_true", help="switch every coarticulation rule off")
     p.add_argument("--disable-rule", action="append", default=[], metavar="NAME",
                    help="switch one coarticulation rule off (repeatable)")
@@ -127,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
             rig=args.rig, coarticulation=not args.no_coarticulation, disabled_rules=tuple(args.disable_rule),
             fps=args.fps, strength=args.strength, min_hold=args.min_hold / 1000.0,
             anticipation=args.anticipation / 1000.0, emotion_ramp=args.emotion_ramp / 1000.0,
-            per_frame=args.per_frame, blinks=args.blinks)
+            per_frame=args.per_frame, blinks=args.blinks,
+            gestures=args.gestures, gesture_strength=args.gesture_strength)
         rules = RuleBook.load(args.rules) if args.rules else None
         if args.chat:
             return chat(args, settings, rules)

@@ -48,7 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--anticipation", type=float, default=d.anticipation * 1000, help="mouth lead in ms (default 0)")
     g.add_argument("--emotion-ramp", type=float, default=d.emotion_ramp * 1000, help="emotion ramp in ms (default 250)")
     g.add_argument("--per-frame", action="store_true", help="one key per frame instead of sparse keys")
-    g.add_argument("--blinks", action="store_true", help="natural blinks on the rig's blink keys")
+    g.add_argument("--blinks", action=argparse.BooleanOptionalAction, default=d.blinks,
+                   help="blinks on the rig's blink keys (default on)")
+    g.add_argument("--gestures", action=argparse.BooleanOptionalAction, default=d.gestures,
+                   help="brows, eye darts and head nods from the speech (default on)")
     g.add_argument("--no-coarticulation", action="store_true", help="switch every coarticulation rule off")
     g.add_argument("--disable-rule", action="append", default=[], metavar="NAME", help="switch one rule off")
     return p
@@ -59,7 +62,8 @@ def config_from(args: argparse.Namespace) -> BatchConfig:
                     rig=args.rig, coarticulation=not args.no_coarticulation, disabled_rules=tuple(args.disable_rule),
                     fps=args.fps, strength=args.strength, min_hold=args.min_hold / 1000.0,
                     anticipation=args.anticipation / 1000.0, emotion_ramp=args.emotion_ramp / 1000.0,
-                    per_frame=args.per_frame, blinks=args.blinks, timings_fps=args.timings_fps)
+                    per_frame=args.per_frame, blinks=args.blinks, gestures=args.gestures,
+                    timings_fps=args.timings_fps)
     if args.rules is not None and not args.rules.is_dir():
         raise SpeechError(f"--rules {args.rules}: not a folder")
     exports = tuple(dict.fromkeys(EXPORT_FORMATS[e] for e in args.export))

@@ -5,6 +5,7 @@ import pytest
 
 from expressive_speech.core import RuleBook, Settings, SettingsError, animate, load_rig, perform, speak
 from expressive_speech.core.animation import ease_eval
+from expressive_speech.core.gesture_rules import GESTURE_CHANNELS
 from expressive_speech.core.rig import ABSTRACT_CHANNELS, rig_from_data
 
 LINE = "<happy>Bob saw two big fish, and smiled."
@@ -139,21 +140,23 @@ def test_rig_maps_abstract_shapes_linearly_and_reports_missing(cached, rules):
     assert "mouthClose" in perf.tracks.channels
     assert any("maps no shape key for" in w and "SmileClosed" in w for w in perf.warnings)
     facegen = load_rig("facegen")
-    assert facegen.unmapped() == [c for c in ABSTRACT_CHANNELS if c.endswith(".lower")]
+    # FaceGen has no brow or eye-look keys beyond its expressions: the gesture channels stay unmapped
+    assert facegen.unmapped() == [c for c in ABSTRACT_CHANNELS if c.endswith(".lower")] + list(GESTURE_CHANNELS)
 
 
 def test_blinks_on_the_rigs_blink_keys(rules):
     cached = speak("The quick brown fox jumps over the lazy dog. " * 3, Settings(), rules)
-    off = animate(*cached, Settings(), rules).tracks
+    off = animate(*cached, Settings.make(blinks=False), rules).tracks
     assert "BlinkLeft" not in off.channels
-    on = animate(*cached, Settings.make(blinks=True), rules).tracks
+    on = animate(*cached, Settings(), rules).tracks  # blinks are on by default
     f, v = on.channels["BlinkLeft"]
     np.testing.assert_array_equal(on.channels["BlinkRight"][0], f)
     closed = f[v > 0.99]
     seconds = cached[1].duration
-    assert 1 <= len(closed) / 2 <= seconds / 2 + 1  # every 2–5 s (each blink holds two closed keys)
+    # at phrase boundaries and every 2–6 s (each blink holds two closed keys), at least 1.2 s apart
+    assert 1 <= len(closed) / 2 <= seconds / 1.2 + 1
     gaps = np.diff(closed[::2]) / on.fps
-    assert gaps.min() >= 2.0 - 0.2 and gaps.max() <= 5.0 + 0.2
+    assert gaps.min() >= 1.2 - 1.5 / on.fps and gaps.max() <= 6.0 + 0.8 + 0.1
     assert v.min() == 0.0 and v.max() == 1.0
     again = animate(*cached, Settings.make(blinks=True), rules).tracks
     np.testing.assert_array_equal(again.channels["BlinkLeft"][1], v)  # the same line blinks the same way

@@ -78,7 +78,7 @@ def test_preset_speaks_with_no_missing_shapes(name, cached, rules):
     perf = animate(*cached, Settings(rig=name), rules, rig=bound)
     assert perf.tracks.missing == ()
     assert not any("maps no shape key" in w for w in perf.warnings)
-    assert perf.tracks.channels and set(perf.tracks.channels) <= set(rig.keys)
+    assert perf.tracks.channels and set(perf.tracks.channels) <= set(rig.wanted())  # blinks are on by default
     for _, values in perf.tracks.channels.values():
         assert values.min() >= 0 and values.max() <= 1
 
@@ -88,7 +88,7 @@ def test_cli_rig_channels_are_the_rigs_keys(name, tmp_path):
     assert main(["--text", LINE, "--rig", name, "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "animation.json").read_text())
     assert doc["rig"] == name and doc["channels"]
-    assert set(doc["channels"]) <= set(load_rig(name).keys)
+    assert set(doc["channels"]) <= set(load_rig(name).wanted())  # the keys, and the blink keys (on by default)
     assert not any("maps no shape key" in w for w in doc["warnings"])
 
 
