@@ -238,7 +238,7 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
         gest = gesture_track(script, track, utterance, rules, settings.gesture_strength, vowel_test())
         head = _gesture_channels(channels, gest, rig, fps, settings, grid if settings.per_frame else None)
     if settings.blinks and rig.blink:
-        times = blink_times(script, track, duration, rules, fps, settings.anticipation)
+        times = blink_times(script, track, duration, rules, fps, settings.anticipation, settings.snap)
         _add_blinks(channels, blink_keys(times, fps, settings.snap),
                     tuple(dict.fromkeys(rig.blink.values())), grid if settings.per_frame else None)
     drives = rig.matrix[:len(MOUTH_SHAPES)].any(axis=0)

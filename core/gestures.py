@@ -240,7 +240,7 @@ def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -
 
 
 def blink_times(script: Script, track: MouthTrack, duration: float, rules: GestureRules, fps: float,
-                anticipation: float = 0.0) -> list[float]:
+                anticipation: float = 0.0, snap: bool = True) -> list[float]:
     """Blink moments: at phrase boundaries and every min–max interval (shorter when fearful or angry), never
     closer than min_gap, shifted off any b/m/p frame; the same for the same text."""
     rng = np.random.default_rng(zlib.crc32(script.text.encode("utf-8")))
@@ -255,10 +255,12 @@ def blink_times(script: Script, track: MouthTrack, duration: float, rules: Gestu
         w = _word_at(spans, t)
         return rules.emotion(script.words[w].emotion, script.words[w].weight).blink_rate if w is not None else 1.0
 
-    def clear(t: float) -> bool:
-        a, b = np.floor((t + lo) * fps), np.ceil((t + hi) * fps)
+    def clear(t: float) -> bool:  # the lids are down strictly between the blink's first and last key
+        a, b = (t + lo) * fps, (t + hi) * fps
+        if snap:
+            a, b = np.round(a), np.round(b)
         return 0 <= t + lo and t + hi < duration and not any(
-            a <= np.ceil(e * fps) and np.floor(s * fps) <= b for s, e in closures)
+            np.floor(s * fps) < b and np.ceil(e * fps) > a for s, e in closures)
 
     def place(t: float) -> float | None:
         for k in range(int(0.8 * fps) + 1):
