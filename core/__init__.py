@@ -23,6 +23,8 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     "AnimationSettings": (".animation_settings", "AnimationSettings"),
     # stage types and their builders
     **{name: (".animation", name) for name in ("ShapeTracks", "build_tracks")},
+    **{name: (".gesture_rules", name) for name in ("GESTURE_CHANNELS", "GestureRules", "load_gestures")},
+    **{name: (".gestures", name) for name in ("GestureTrack", "blink_times", "gesture_track")},
     **{name: (".coarticulation", name) for name in ("RuleSet", "coarticulate", "load_rules")},
     **{name: (".expressions", name) for name in ("EXPRESSIONS", "ExpressionRules", "load_expressions")},
     **{name: (".phonemes", name) for name in ("PhoneSet", "load_phoneset")},
@@ -87,6 +89,8 @@ if TYPE_CHECKING:  # static tools see the same names (not the batch ones: core.b
     from .align import CONFIDENCE_THRESHOLD
     from .animation import ShapeTracks, build_tracks
     from .animation_settings import AnimationSettings, SettingsError
+    from .gesture_rules import GESTURE_CHANNELS, GestureRules, load_gestures
+    from .gestures import GestureTrack, blink_times, gesture_track
     from .coarticulation import RuleSet, coarticulate, load_rules
     from .errors import AudioError, BackendError, Cancelled, RuleError, SpeechError, TagError
     from .expressions import EXPRESSIONS, ExpressionRules, load_expressions

@@ -56,6 +56,9 @@ def performance_json(performance, audio: str | None = None) -> dict[str, Any]:
     doc = {"version": SCHEMA_VERSION, "fps": _num(tracks.fps, 6), "duration": _num(utt.duration),
            "rig": performance.rig.id or performance.rig.name, "voice": utt.voice, "audio": audio,
            "words": words, "phones": phones, "channels": channels, "warnings": list(performance.warnings)}
+    head = getattr(tracks, "head", None)
+    if head is not None and len(head):  # head rotation for a head bone: [frame, pitch, yaw, roll] in degrees
+        doc["head"] = [list(row) for row in zip(_nums(head[:, 0], 3), *(_nums(head[:, k], 3) for k in (1, 2, 3)))]
     return doc
 
 
