@@ -302,7 +302,7 @@ def core_settings(props, overrides: dict | None = None, obj: bpy.types.Object | 
         "coarticulation": props.use_coarticulation, "strength": props.strength,
         "expression_strength": props.expression_strength, "min_hold": props.min_hold / 1000.0,
         "anticipation": props.anticipation / 1000.0, "emotion_ramp": props.emotion_ramp / 1000.0,
-        "blinks": props.use_blinks,
+        "blinks": props.use_blinks, "gestures": props.use_gestures, "gesture_strength": props.gesture_strength,
     }
     from . import sources
 

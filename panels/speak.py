@@ -86,7 +86,7 @@ class SPEECH_PT_animation(_SpeechPanel, bpy.types.Panel):
         props = context.scene.expressive_speech
         layout.use_property_split = True
         for name in ("strength", "expression_strength", "min_hold", "anticipation", "emotion_ramp",
-                     "use_coarticulation", "use_blinks", "add_markers"):
+                     "use_coarticulation", "use_blinks", "use_gestures", "gesture_strength", "add_markers"):
             layout.prop(props, name)
 
 

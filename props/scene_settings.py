@@ -119,8 +119,13 @@ class SpeechSettings(bpy.types.PropertyGroup):
                                           max=5000.0, description="Length of a transition between emotions, in ms")
     use_coarticulation: bpy.props.BoolProperty(update=_live, name="Coarticulation", default=True,
                                                description="Apply the coarticulation rules (off: visemes only)")
-    use_blinks: bpy.props.BoolProperty(update=_live, name="Blinks", default=False,
-                                       description="Natural blinks every 2–5 s on the rig's blink keys")
+    use_blinks: bpy.props.BoolProperty(update=_live, name="Blinks", default=_DEFAULTS.blinks,
+                                       description="Blinks at phrase boundaries and every 2–6 s on the rig's blink keys")
+    use_gestures: bpy.props.BoolProperty(update=_live, name="Brows and Gaze", default=_DEFAULTS.gestures,
+                                         description="Brows, eye darts and head nods from the speech's stress, "
+                                                     "questions and pauses (rules/gestures.toml)")
+    gesture_strength: bpy.props.FloatProperty(update=_live, name="Gesture Strength", default=_DEFAULTS.gesture_strength,
+                                              min=0.0, max=2.0, description="Scales the brows, gaze and head")
     add_markers: bpy.props.BoolProperty(name="Word Markers", default=False,
                                         description="Add a timeline marker at each word's onset")
     last_line: bpy.props.StringProperty(name="Last Line")

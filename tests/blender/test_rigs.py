@@ -226,6 +226,7 @@ def test_table_remove_goes_back_to_preset(scene):
 
 
 def _character(scene):
+    scene.expressive_speech.use_blinks = False  # blinks are on by default; here the lashes (blink keys only) stay idle
     arm = bpy.data.objects.new("Armature", bpy.data.armatures.new("Armature"))
     scene.collection.objects.link(arm)
     teeth = make_mesh("Teeth", ["jawOpen"], parent=arm, active=False)
@@ -240,7 +241,7 @@ def test_character_meshes_driven_from_one_set_of_curves(scene):
     head, teeth, eyes, lashes, other = _character(scene)
     assert set(character.character_meshes(head, [head], scene)) == {teeth, eyes, lashes}
     result = speak(head, meshes=None)  # the headless default: the meshes under the same armature
-    # the core animates no blinks, so a mesh with blink keys only has nothing to follow
+    # with blinks off a mesh with blink keys only has nothing to follow
     assert result.meshes == ("Head", "Teeth", "Eyes")
     assert "drove 3 meshes" in result.summary("Head")
     lead, jaw, eye = line_action(head), line_action(teeth), line_action(eyes)

@@ -244,6 +244,7 @@ def test_apply_reanimates_after_edits_made_with_live_off(face, tts_calls):
 
 
 def test_blinks_toggle_keys_the_demo_heads_blink_keys_live(face):
+    bpy.context.scene.expressive_speech.use_blinks = False  # on by default: this test switches them on live
     bpy.ops.speech.speak(text="The quick brown fox jumps over the lazy dog, twice over.", start_frame=1)
     frames = range(1, 90)
     assert max(values(face, "BlinkLeft", frames)) == 0.0
