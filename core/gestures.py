@@ -6,13 +6,14 @@ rules/gestures.toml (:mod:`.gesture_rules`)."""
 from __future__ import annotations
 
 import zlib
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
 
-from .gesture_rules import BROW_CHANNELS, GAZE_CHANNELS, GESTURE_CHANNELS, HEAD_AXES, GestureRules
+from .gesture_rules import GESTURE_CHANNELS, HEAD_AXES, GestureRules
 from .script import Script
 from .visemes import MouthTrack
 
@@ -157,20 +158,23 @@ def _pauses(track: MouthTrack, least: float) -> list[tuple[float, float]]:
     return [(mp.start, mp.end) for mp in track if mp.phone == "sil" and mp.end - mp.start >= least]
 
 
-def _word_at(spans: list[tuple[float, float] | None], t: float) -> int | None:
-    best = None
-    for i, s in enumerate(spans):
-        if s is not None and (best is None or s[0] <= t):
-            best = i
-    return best
+def _word_finder(spans: list[tuple[float, float] | None]):
+    """t → the index of the last word starting at or before t (the first word before it; None: no words)."""
+    index = [i for i, s in enumerate(spans) if s is not None]
+    starts = [spans[i][0] for i in index]
+
+    def find(t: float) -> int | None:
+        return index[max(bisect_right(starts, t) - 1, 0)] if index else None
+    return find
 
 
-def _relax(p: Pulse, pauses: list[tuple[float, float]], relax: float) -> Pulse:
-    """A pulse still up when a pause starts is back at rest ``relax`` s into it."""
-    for a, _ in pauses:
-        if p.t1 <= a < p.t3:
-            t2 = max(p.t1, min(p.t2, a))
-            return Pulse(p.channel, p.t0, p.t1, t2, max(t2 + 0.02, min(p.t3, a + relax)), p.amount)
+def _relax(p: Pulse, starts: list[float], relax: float) -> Pulse:
+    """A pulse still up when a pause starts (``starts``: sorted) is back at rest ``relax`` s into it."""
+    k = bisect_left(starts, p.t1)
+    if k < len(starts) and starts[k] < p.t3:
+        a = starts[k]
+        t2 = max(p.t1, min(p.t2, a))
+        return Pulse(p.channel, p.t0, p.t1, t2, max(t2 + 0.02, min(p.t3, a + relax)), p.amount)
     return p
 
 
@@ -191,8 +195,8 @@ def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRu
                            ("browDown", e.lower), ("pitch", rules.nod)):
             if amount:
                 pulses.append(Pulse(ch, t - a, t, t, t + r, amount * s * e.motion))
-    pauses = _pauses(track, rules.pause_min)
-    pulses = [_relax(p, pauses, rules.pause_relax) for p in pulses]
+    pause_starts = sorted(a for a, _ in _pauses(track, rules.pause_min))
+    pulses = [_relax(p, pause_starts, rules.pause_relax) for p in pulses]
     for i, question in sentence_ends(script):
         if spans[i] is None:
             continue
@@ -211,10 +215,27 @@ def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRu
     corners = sorted({max(c, 0.0) for p in pulses for c in (p.t0, p.t1, p.t2, p.t3)})
     times = np.array(corners, dtype=float)
     out = np.zeros((len(times), len(_CH)))
-    for p in pulses:
-        out[:, _CH[p.channel]] += p.at(times)
+    _sum_pulses(pulses, times, out)
     n = len(GESTURE_CHANNELS)
     return GestureTrack(times, np.clip(out[:, :n] * strength, 0.0, 1.0), out[:, n:] * strength)
+
+
+def _sum_pulses(pulses: list[Pulse], times: np.ndarray, out: np.ndarray) -> None:
+    """Add every pulse's value at the keys inside it to ``out`` (one vectorised pass: long lines have
+    tens of thousands of pulses, each touching a few keys)."""
+    if not pulses:
+        return
+    t = np.array([(p.t0, p.t1, p.t2, p.t3, p.amount) for p in pulses])
+    ch = np.array([_CH[p.channel] for p in pulses])
+    i0, i3 = np.searchsorted(times, t[:, 0]), np.searchsorted(times, t[:, 3], side="right")
+    n = i3 - i0
+    which = np.repeat(np.arange(len(pulses)), n)
+    keys = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(i0, n)
+    x, r = times[keys], t[which]
+    ease = lambda u: 0.5 - 0.5 * np.cos(np.pi * np.clip(u, 0.0, 1.0))  # noqa: E731
+    v = r[:, 4] * (ease((x - r[:, 0]) / np.maximum(r[:, 1] - r[:, 0], 1e-9))
+                   - ease((x - r[:, 2]) / np.maximum(r[:, 3] - r[:, 2], 1e-9)))
+    np.add.at(out, (keys, ch[which]), v)
 
 
 def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -> list[Pulse]:
@@ -224,13 +245,14 @@ def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -
     if not speech:
         return []
     starts = [speech[0].start] + [b for a, b in _pauses(track, rules.blink_pause) if a > speech[0].start]
+    word_at = _word_finder(spans)
     out = []
     for t in starts:
         go, angle = rng.random(), rng.uniform(0, 2 * np.pi)
         amp, hold = rng.uniform(rules.gaze_min, rules.gaze_max), rng.uniform(rules.gaze_hold_min, rules.gaze_hold_max)
         if go >= rules.gaze_chance:
             continue
-        amp *= mood(_word_at(spans, t)).motion
+        amp *= mood(word_at(t)).motion
         t0 = max(t - 0.05, 0.0)
         x, y = amp * np.cos(angle), 0.6 * amp * np.sin(angle)
         for ch, v in (("eyeLookRight", x), ("eyeLookLeft", -x), ("eyeLookUp", y), ("eyeLookDown", -y)):
@@ -248,19 +270,29 @@ def blink_times(script: Script, track: MouthTrack, duration: float, rules: Gestu
     speech = [mp for mp in track if mp.phone != "sil"]
     first = speech[0].start if speech else 0.0
     phrase = sorted(a + 0.05 for a, _ in _pauses(track, rules.blink_pause) if a > first)
-    closures = [(mp.start - anticipation, mp.end - anticipation) for mp in track if mp.phone in CLOSURE_PHONES]
+    closures = sorted((np.floor((mp.start - anticipation) * fps), np.ceil((mp.end - anticipation) * fps))
+                      for mp in track if mp.phone in CLOSURE_PHONES)  # frames a b/m/p shows on
+    c_start = [a for a, _ in closures]
+    longest = max((b - a for a, b in closures), default=0.0)
+    word_at = _word_finder(spans)
     lo, hi = BLINK_SHAPE[0][0], BLINK_SHAPE[-1][0]
 
     def rate(t: float) -> float:
-        w = _word_at(spans, t)
+        w = word_at(t)
         return rules.emotion(script.words[w].emotion, script.words[w].weight).blink_rate if w is not None else 1.0
 
     def clear(t: float) -> bool:  # the lids are down strictly between the blink's first and last key
         a, b = (t + lo) * fps, (t + hi) * fps
         if snap:
             a, b = np.round(a), np.round(b)
-        return 0 <= t + lo and t + hi < duration and not any(
-            np.floor(s * fps) < b and np.ceil(e * fps) > a for s, e in closures)
+        if not (0 <= t + lo and t + hi < duration):
+            return False
+        k = bisect_left(c_start, b) - 1  # closures starting before the blink's last key
+        while k >= 0 and c_start[k] >= a - longest:
+            if closures[k][1] > a:
+                return False
+            k -= 1
+        return True
 
     def place(t: float) -> float | None:
         for k in range(int(0.8 * fps) + 1):

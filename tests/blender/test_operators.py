@@ -310,7 +310,7 @@ def test_shape_keys_matching_no_preset(addon, capfd):
 def test_some_shapes_missing_speaks_the_rest(head, capfd):
     text = "Hi Susie, how are you today?"
     perf = core.perform(text, core.Settings.make(fps=24))
-    gone = sorted(perf.tracks.channels)[:2]
+    gone = sorted(k for k in perf.tracks.channels if k in perf.tracks.mouth_channels)[:2]  # not the blink keys
     for name in gone:
         head.shape_key_remove(head.data.shape_keys.key_blocks[name])
     _reports(capfd)

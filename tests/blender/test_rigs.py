@@ -128,7 +128,8 @@ def test_table_binds_tolerant_names(scene):
     assert next(e.key for e in table.entries if e.shape == "aah") == "Phoneme_aah"
     result = speak(obj)
     assert result.missing == ()
-    assert result.written and all(k.startswith("Phoneme_") for k in result.written)
+    # every mapped key under its tolerant name (the blink keys, on by default, are spelt as the preset's)
+    assert result.written and all(k.startswith("Phoneme_") for k in result.written if k not in rig.blink.values())
 
 
 def test_table_edit_changes_driven_key_live(scene):
@@ -226,7 +227,7 @@ def test_table_remove_goes_back_to_preset(scene):
 
 
 def _character(scene):
-    scene.expressive_speech.use_blinks = False  # blinks are on by default; here the lashes (blink keys only) stay idle
+    bpy.context.scene.expressive_speech.use_blinks = False  # on by default; here the lashes (blink keys only) stay idle
     arm = bpy.data.objects.new("Armature", bpy.data.armatures.new("Armature"))
     scene.collection.objects.link(arm)
     teeth = make_mesh("Teeth", ["jawOpen"], parent=arm, active=False)
