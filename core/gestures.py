@@ -212,6 +212,11 @@ def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRu
                                 rules.statement_lower * e.motion))
             pulses.append(Pulse("pitch", end - 0.2, end, hold, hold + rules.release, rules.statement_head * e.motion))
     pulses += _gaze(script, track, spans, rules, mood)
+    # nothing moves after the audio ends (every mesh of a character keeps one strip length): a pulse still up
+    # then ends there, as the line ends (a question with raised brows, a statement with the head lowered)
+    end = max((mp.end for mp in track), default=0.0)
+    pulses = [p if p.t3 <= end else Pulse(p.channel, min(p.t0, end), min(p.t1, end), min(p.t2, end), end, p.amount)
+              for p in pulses]
     corners = sorted({max(c, 0.0) for p in pulses for c in (p.t0, p.t1, p.t2, p.t3)})
     times = np.array(corners, dtype=float)
     out = np.zeros((len(times), len(_CH)))
