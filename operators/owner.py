@@ -96,7 +96,11 @@ def claim(obj: bpy.types.Object, detach: Callable[[bpy.types.Action, dict], None
         action[PROP_FACE] = fid
     anim = key.animation_data
     active = anim.action if anim is not None else None
-    if active is not None and active.get(api.OWNER_PROP) and active.users - active.use_fake_user > 1:
+    # a character's bake holds one slot per mesh and is shared by design (one glTF clip); in tweak mode the
+    # active action cannot be reassigned (Bake then refuses with its own message)
+    shared_by_design = len(getattr(active, "slots", ())) > 1 if active is not None else False
+    if (active is not None and active.get(api.OWNER_PROP) and active.users - active.use_fake_user > 1
+            and not shared_by_design and not anim.use_tweak_mode):
         new = active.copy()  # a bake the copy shares: a re-bake of one face must not change the other
         new.name = rename(active)
         new.use_fake_user = False

@@ -39,7 +39,9 @@ LEAD, TAIL = 0.4, 0.5  # s of silence around the speech
 @pytest.fixture(scope="module")
 def material(tmp_path_factory):
     folder = tmp_path_factory.mktemp("takes")
-    script, utt = core.speak(TEXT, core.Settings(voice="en-us+f3", rate=160))
+    # the neutral voice: with emotional prosody eSpeak reports "I" of "<sad>I have" inside "have" (its SSML
+    # word events), so the reference timings themselves would be off by a word
+    script, utt = core.speak(TEXT, core.Settings(voice="en-us+f3", rate=160, prosody=False))
     sr = utt.sample_rate
     x = np.concatenate([np.zeros(int(LEAD * sr), np.float32), utt.samples, np.zeros(int(TAIL * sr), np.float32)])
     flac = folder / "take3.flac"
