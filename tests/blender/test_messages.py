@@ -213,7 +213,7 @@ def _prefixed_face(scene, name="Prefixed"):
     obj = bpy.data.objects.new(name, mesh)
     scene.collection.objects.link(obj)
     for key in PREFIXED:
-        obj.shape_key_add(name=key, from_mix=False)
+        api.add_shape_key(obj, key)  # at 0, as a rig's sliders rest (Blender 5.x starts a key at 1)
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
     return obj
@@ -280,7 +280,7 @@ def test_auto_skips_a_preset_that_would_move_no_mouth_shape(addon):
     key = obj.data.shape_keys
     for kb in list(key.key_blocks)[1:]:
         obj.shape_key_remove(kb)
-    obj.shape_key_add(name="JawOpen", from_mix=False)
+    api.add_shape_key(obj, "JawOpen")
     assert speaking.resolve_rig(obj) == "arkit"
     assert bpy.ops.speech.speak(text="Hello there") == {"FINISHED"}
     assert _keyed(obj) == {'key_blocks["JawOpen"].value'}
@@ -354,7 +354,7 @@ def _mesh(name, keys, parent, active=False):
     bpy.context.scene.collection.objects.link(obj)
     obj.shape_key_add(name="Basis")
     for k in keys:
-        obj.shape_key_add(name=k, from_mix=False)
+        api.add_shape_key(obj, k)
     obj.parent = parent
     if active:
         bpy.context.view_layer.objects.active = obj
