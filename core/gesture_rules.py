@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,6 +63,20 @@ class GestureRules:
 
     def emotion(self, name: str, weight: float) -> EmotionGesture:
         return self.emotions.get(name, EmotionGesture()).at(weight)
+
+    def mood_of(self, words) -> Callable[[int | None], EmotionGesture]:
+        """word index → its emotion's gestures (None or past the end: neutral); one EmotionGesture per
+        (emotion, weight) a script uses (long scripts ask thousands of times)."""
+        seen: dict[tuple[str, float], EmotionGesture] = {}
+
+        def mood(word: int | None) -> EmotionGesture:
+            w = words[word] if word is not None and word < len(words) else None
+            key = (w.emotion, w.weight) if w is not None else ("neutral", 0.0)
+            found = seen.get(key)
+            if found is None:
+                found = seen[key] = self.emotion(*key)
+            return found
+        return mood
 
 
 # table → {file key: (attribute, lo, hi)}

@@ -182,10 +182,7 @@ def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRu
                   vowel=lambda phone: False) -> GestureTrack:
     """Brow, gaze and head keys for a line: accents, sentence ends, pause relaxing, phrase-start eye darts."""
     spans = word_spans(track, len(script.words))
-
-    def mood(word: int | None):
-        w = script.words[word] if word is not None and word < len(script.words) else None
-        return rules.emotion(w.emotion, w.weight) if w else rules.emotion("neutral", 0.0)
+    mood = rules.mood_of(script.words)
 
     pulses: list[Pulse] = []
     for t, s, word in accents(utterance, rules, vowel):
@@ -282,9 +279,11 @@ def blink_times(script: Script, track: MouthTrack, duration: float, rules: Gestu
     word_at = _word_finder(spans)
     lo, hi = BLINK_SHAPE[0][0], BLINK_SHAPE[-1][0]
 
+    mood = rules.mood_of(script.words)
+
     def rate(t: float) -> float:
         w = word_at(t)
-        return rules.emotion(script.words[w].emotion, script.words[w].weight).blink_rate if w is not None else 1.0
+        return mood(w).blink_rate if w is not None else 1.0
 
     def clear(t: float) -> bool:  # the lids are down strictly between the blink's first and last key
         a, b = (t + lo) * fps, (t + hi) * fps

@@ -3,6 +3,7 @@ that maps a backend's timed IPA symbols onto them."""
 
 from __future__ import annotations
 
+import wave
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -65,16 +66,22 @@ class Utterance:
 
     def save_wav(self, path: str | Path) -> Path:
         """Write the audio as 16-bit PCM WAV."""
-        import soundfile
-
         path = Path(path)
         if not self.has_audio:
             raise AudioError(f"no audio to save to {path}: this utterance was made in silent mode")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            data = self.samples if self.pcm is None else self.pcm
-            soundfile.write(str(path), data, self.sample_rate, subtype="PCM_16")
-        except (OSError, RuntimeError) as exc:
+            if self.pcm is not None and self.pcm.ndim == 1:  # the engine's own 16-bit samples: written as they are
+                with wave.open(str(path), "wb") as out:
+                    out.setnchannels(1)
+                    out.setsampwidth(2)
+                    out.setframerate(self.sample_rate)
+                    out.writeframes(np.ascontiguousarray(self.pcm, dtype="<i2").tobytes())
+            else:
+                import soundfile
+
+                soundfile.write(str(path), self.samples, self.sample_rate, subtype="PCM_16")
+        except (OSError, RuntimeError, wave.Error) as exc:
             raise AudioError(f"cannot write {path}: {exc}") from None
         return path
 

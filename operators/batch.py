@@ -157,7 +157,7 @@ def _plan(args, context) -> _Plan:
 
 
 def _check_bakeable(obj) -> None:
-    from .manage import BAKED_PROP
+    from .baked import BAKED_PROP
 
     anim = obj.data.shape_keys.animation_data
     if anim is not None and anim.action is not None and not anim.action.get(BAKED_PROP):

@@ -17,8 +17,7 @@ from dataclasses import dataclass, replace
 import bpy
 
 from .. import core
-from . import speaking
-from .headless import audio_folder, find_face, open_mouth_frame, save_blend, voice_overrides
+from .target import FaceOperator
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
@@ -69,6 +68,8 @@ def make_agent(chat) -> Agent:
 
 def last_end(obj: bpy.types.Object) -> float | None:
     """Where the face's last line of ours ends: the greatest end of its NLA strips that play our actions."""
+    from . import speaking
+
     key = getattr(obj.data, "shape_keys", None)
     if key is None or key.animation_data is None:
         return None
@@ -80,6 +81,8 @@ def last_end(obj: bpy.types.Object) -> float | None:
 
 def lead_in(performance, obj: bpy.types.Object) -> float:
     """Frames the line's keys start before its first sound (the expression easing in), ≥ 0."""
+    from . import speaking
+
     names = set(speaking.shape_key_names(obj))
     firsts = [float(frames[0]) for name, (frames, _values) in performance.tracks.channels.items()
               if name in names and len(frames)]
@@ -100,6 +103,7 @@ def say(scene: bpy.types.Scene, obj: bpy.types.Object | None, phrase: str, setti
     """Get the agent's reply to ``phrase`` and speak it on ``obj`` after its last line; store the exchange.
 
     Raises SpeechError (TargetError when there is no face) and changes nothing then."""
+    from . import speaking
     from ..props import rule_tables
 
     speaking.check_target(obj)
@@ -143,6 +147,7 @@ def reset(scene: bpy.types.Scene) -> int:
 
 def _options(context, props) -> speaking.SpeakOptions:
     """As for Speak (markers, audio folder and sync from the preferences); the start frame is the chat's."""
+    from . import speaking
     from ..props import preferences
 
     prefs = preferences.get(context)
@@ -153,7 +158,7 @@ def _options(context, props) -> speaking.SpeakOptions:
         audio_folder=prefs.audio_folder if prefs else "//speech/")
 
 
-class SPEECH_OT_chat_say(speaking.FaceOperator, bpy.types.Operator):
+class SPEECH_OT_chat_say(FaceOperator, bpy.types.Operator):
     """Say the phrase to the face: it answers by its mood after its last line (voice and keys as for Speak)"""
 
     bl_idname = "speech.chat_say"
@@ -165,6 +170,8 @@ class SPEECH_OT_chat_say(speaking.FaceOperator, bpy.types.Operator):
 
 
     def execute(self, context):
+        from . import speaking
+
         scene = context.scene
         props, chat = scene.expressive_speech, chat_props(scene)
         from_field = not self.properties.is_property_set("phrase")
@@ -226,6 +233,9 @@ def run_chat(args, context, out=print) -> tuple[bpy.types.Object, list[ChatResul
     """The --chat loop of the headless command: each reply spoken after the previous, one line printed each.
 
     Returns the face and the results; raises SpeechError on the first failure (earlier replies stay)."""
+    from . import speaking
+    from .headless import audio_folder, find_face, voice_overrides
+
     if args.text is not None or args.text_file:
         raise core.SpeechError("--chat answers phrases from stdin or --chat-file: it takes no --text/--text-file")
     scene = context.scene
@@ -262,6 +272,8 @@ def run_chat(args, context, out=print) -> tuple[bpy.types.Object, list[ChatResul
 
 def headless_chat(args, context) -> int:
     """`speak --chat`: the conversation, then --output / --render / --still as for a single line."""
+    from .headless import open_mouth_frame, save_blend
+
     scene = context.scene
     obj, results = run_chat(args, context)
     first, last = results[0], results[-1]

@@ -6,8 +6,6 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from . import blender_api
-
 
 def _material(name: str, rgba: tuple[float, float, float, float]) -> bpy.types.Material:
     mat = bpy.data.materials.get(name)
@@ -27,6 +25,7 @@ def _material(name: str, rgba: tuple[float, float, float, float]) -> bpy.types.M
 
 def build_demo_head(context_or_scene: bpy.types.Context | bpy.types.Scene, name: str = "DemoHead") -> bpy.types.Object:
     """Create the demo head object (mesh, materials, FaceGen shape keys), link it and make it active."""
+    from . import blender_api
     from . import demo_head_mesh  # a large table: loaded when a head is made, not at register
 
     if isinstance(context_or_scene, bpy.types.Scene):

@@ -11,6 +11,7 @@ import bpy
 from .. import core
 from . import blender_api as api
 from . import owner
+from .target import TargetError, shape_key_names
 
 STRIP_PREFIX = "Speech "
 TRACK_NAME = "Expressive Speech"
@@ -25,21 +26,12 @@ PROP_LINE = "speech_line"  # the same id on every action of one spoken line (cha
 PROP_WAV = "speech_wav"    # the WAV this add-on wrote for the line (deleted with the line; never a user's file)
 
 
-class TargetError(core.SpeechError):
-    """No suitable face to speak on."""
-
-
 def temp_audio_dir() -> str:
     """Audio of lines spoken in an unsaved .blend (packed into it); not "expressive_speech": a folder of the
     package's name in a temp dir on sys.path would shadow the package."""
     import tempfile  # not at register: it pulls in shutil, bz2, lzma
 
     return os.path.join(tempfile.gettempdir(), "expressive-speech-audio")
-
-
-def shape_key_names(obj: bpy.types.Object) -> list[str]:
-    key = getattr(obj.data, "shape_keys", None)
-    return [kb.name for kb in key.key_blocks[1:]] if key else []
 
 
 def fit(name: str, limit: int = 63) -> str:

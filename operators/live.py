@@ -10,9 +10,6 @@ import bpy
 
 from .. import core
 from ..props import rig_table, rule_tables
-from . import blender_api as api
-from . import character, edits, speaking
-from .lines import PROP_SOURCE, PROP_UTTERANCE, claim, our_actions, store, stored_settings
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
@@ -25,6 +22,9 @@ last_timing: dict[str, float] = {}
 
 def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: Settings) -> int:
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
+    from . import blender_api as api, character, edits
+    from .lines import PROP_SOURCE, PROP_UTTERANCE, store
+
     script = core.parse(action[PROP_SOURCE])
     utterance = core.load_utterance(action[PROP_UTTERANCE])
     performance = core.animate(script, utterance, settings, rules, rig_table.rig_for(obj, settings.rig))
@@ -48,6 +48,8 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
 def lines_of(scene: bpy.types.Scene, claimed: bool = True):
     """(object, action) for every spoken line of a face in the scene (each face claimed first: a duplicate's
     lines become its own)."""
+    from .lines import PROP_UTTERANCE, claim, our_actions
+
     if claimed:
         claim()
     for obj in scene.objects:
@@ -60,6 +62,8 @@ def lines_of(scene: bpy.types.Scene, claimed: bool = True):
 
 def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Object) -> Settings:
     """The stored voice with the sidebar's current animation controls (and the A/B copy's own switch)."""
+    from . import speaking
+
     props = scene.expressive_speech
     fps = scene.render.fps / scene.render.fps_base
     panel = speaking.core_settings(props, {"voice": stored.voice, "rate": stored.rate, "pitch": stored.pitch,
@@ -72,12 +76,17 @@ def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Ob
 
 def edited_lines(scene: bpy.types.Scene) -> list[tuple[str, str]]:
     """(face, action name) of the lines the animator edited by hand (live re-animation skips them)."""
+    from . import edits
+
     return [(obj.name, a.name) for obj, a in lines_of(scene, claimed=False) if edits.is_edited(a)]
 
 
 def reapply(context, source: str = "", include_edited: bool = False, only: str = "") -> int:
     """Re-animate every line in the scene with its tables and controls; returns lines redone. Lines the
     animator edited by hand are skipped unless ``include_edited``; ``only``: just the action of that name."""
+    from . import edits
+    from .lines import stored_settings
+
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)

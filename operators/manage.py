@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import bpy
 
-from . import blender_api as api
-from . import edits, rest, speaking
-from .baked import BAKED_PROP
+from .target import FaceOperator, TargetError
 
 
 def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = True) -> int:
     """Remove our strips, actions, sound strips and markers for ``obj`` — and, with ``linked``, for the other
     meshes of its lines (a character's teeth, eyes); nothing else. Returns the lines removed from ``obj``."""
+    from . import rest, speaking
     from . import character
 
     speaking.claim(obj)  # a duplicate's lines become its own first: Clear on a copy never touches the original
@@ -25,6 +24,8 @@ def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = Tr
 
 def _last_line_end(scene: bpy.types.Scene) -> float | None:
     """The end frame of the last line still spoken in the scene (None: no line left)."""
+    from . import speaking
+
     ends = []
     for o in scene.objects:
         key = getattr(o.data, "shape_keys", None) if o.type == "MESH" else None
@@ -37,6 +38,9 @@ def _last_line_end(scene: bpy.types.Scene) -> float | None:
 
 
 def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
+    from . import blender_api as api, rest, speaking
+    from .baked import BAKED_PROP
+
     key = obj.data.shape_keys
     actions = speaking.our_actions(obj)
     for action in actions:
@@ -65,17 +69,20 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object, into: bpy.types.Ac
 
     ``into``: the character's baked action (its head's), which gets this mesh as a slot of its own, so that a
     glTF export gives one animation for the whole character (Blender with slotted actions, 4.4+)."""
+    from . import blender_api as api, edits, speaking
+    from .baked import BAKED_PROP
+
     speaking.check_target(obj)
     speaking.claim(obj)
     key = obj.data.shape_keys
     if key is None or key.animation_data is None or not speaking.our_actions(obj):
-        raise speaking.TargetError(f"'{obj.name}' has no spoken lines to bake")
+        raise TargetError(f"'{obj.name}' has no spoken lines to bake")
     anim = key.animation_data
     if anim.use_tweak_mode:  # the active action is then the tweaked strip's: pushing it down is not the fix
-        raise speaking.TargetError(f"the NLA of '{obj.name}' is in tweak mode: leave tweak mode (Tab in the NLA "
+        raise TargetError(f"the NLA of '{obj.name}' is in tweak mode: leave tweak mode (Tab in the NLA "
                                    "editor) before baking")
     if anim.action is not None and not anim.action.get(BAKED_PROP):
-        raise speaking.TargetError(
+        raise TargetError(
             f"'{obj.name}' shape keys already have an active action ('{anim.action.name}'); push it down to "
             "the NLA first so that baking does not replace it")
     previous = anim.action
@@ -107,7 +114,7 @@ def bake_lines(scene: bpy.types.Scene, obj: bpy.types.Object, into: bpy.types.Ac
     return action
 
 
-class SPEECH_OT_clear(speaking.FaceOperator, bpy.types.Operator):
+class SPEECH_OT_clear(FaceOperator, bpy.types.Operator):
     """Remove this add-on's speech strips, actions, sound strips and markers from the active face"""
 
     bl_idname = "speech.clear"
@@ -121,7 +128,7 @@ class SPEECH_OT_clear(speaking.FaceOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SPEECH_OT_bake(speaking.FaceOperator, bpy.types.Operator):
+class SPEECH_OT_bake(FaceOperator, bpy.types.Operator):
     """Flatten the face's speech strips into one action (for FBX/glTF exporters); the strips are muted"""
 
     bl_idname = "speech.bake"
@@ -129,19 +136,20 @@ class SPEECH_OT_bake(speaking.FaceOperator, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
+        from . import blender_api as api
         from . import character
 
         obj = context.active_object
         try:
             action = bake_lines(context.scene, obj)
-        except (speaking.TargetError, ValueError, RuntimeError) as exc:
+        except (TargetError, ValueError, RuntimeError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         others = []
         for other in character.linked_meshes(context.scene, obj):  # the character's teeth, eyes …
             try:
                 others.append(bake_lines(context.scene, other, into=action))  # one action: one glTF clip
-            except (speaking.TargetError, ValueError, RuntimeError) as exc:
+            except (TargetError, ValueError, RuntimeError) as exc:
                 self.report({"WARNING"}, f"not baked: {exc}")
         curves = api.action_fcurves(action)
         self.report({"INFO"}, f"Baked '{obj.name}' speech into '{action.name}' "

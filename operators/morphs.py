@@ -10,8 +10,7 @@ import numpy as np
 from bpy_extras.io_utils import ImportHelper
 
 from .. import core
-from . import blender_api as api
-from . import speaking
+from .target import FaceOperator
 
 MOUTH_KEYS = ("aah", "bigaah", "B,M,P", "ooh,Q", "ee", "W", "oh")
 
@@ -42,6 +41,8 @@ def _group_weights(obj: bpy.types.Object, name: str) -> np.ndarray | None:
 def make_half_shapes(obj: bpy.types.Object, above: float = 0.12, falloff: float = 0.08,
                      lower: bool = True, overwrite: bool = False) -> tuple[list[str], list[str], str]:
     """Write `<Expr>.upper` (and `.lower`) keys; returns (made, skipped, where the boundary came from)."""
+    from . import blender_api as api
+
     key = obj.data.shape_keys
     blocks = key.key_blocks
     basis = _coords(key.reference_key)
@@ -76,7 +77,7 @@ def make_half_shapes(obj: bpy.types.Object, above: float = 0.12, falloff: float 
     return made, skipped, source
 
 
-class SPEECH_OT_make_half_shapes(speaking.FaceOperator, bpy.types.Operator):
+class SPEECH_OT_make_half_shapes(FaceOperator, bpy.types.Operator):
     """Make upper-face (and lower-face) half-shapes of the expression shape keys, for expression constraints"""
 
     bl_idname = "speech.make_half_shapes"
@@ -113,6 +114,8 @@ class SPEECH_OT_make_half_shapes(speaking.FaceOperator, bpy.types.Operator):
 
 def import_morph_set(context, filepath: str) -> tuple[bpy.types.Object, list[str], list[str]]:
     """Import a base OBJ with Blender's importer and add each sibling morph OBJ as a shape key."""
+    from . import blender_api as api
+
     if not os.path.isfile(filepath):
         raise core.SpeechError(f"no such file: {filepath}")
     base_points = core.obj_morphs.read_obj_vertices(filepath)

@@ -9,7 +9,6 @@ import bpy
 
 from .. import core
 from ..props import rig_table
-from . import live
 
 
 def _face(context):
@@ -20,6 +19,8 @@ def _face(context):
 
 
 def _live(context) -> int:
+    from . import live
+
     tables = getattr(context.scene, "expressive_speech_rules", None)
     return live.reapply(context, "rig") if tables is None or tables.live else 0
 

@@ -10,7 +10,6 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import core
 from ..props import rule_tables
-from . import live, manage, speaking
 
 TABLES = [("rules", "Coarticulation", ""), ("visemes", "Visemes", ""), ("emotions", "Emotions", ""),
           ("constraints", "Constraints", "")]
@@ -93,6 +92,8 @@ class SPEECH_OT_rules_edit(bpy.types.Operator):
     reset: bpy.props.BoolProperty(name="Reset", default=False)
 
     def execute(self, context):
+        from . import live
+
         tables = _tables(context)
         if tables.initialised and not self.reset:
             return {"FINISHED"}
@@ -116,6 +117,8 @@ class SPEECH_OT_rule_row(bpy.types.Operator):
                                           ("DOWN", "Move Down", "")])
 
     def execute(self, context):
+        from . import live
+
         tables = _tables(context)
         if not tables.initialised:
             rule_tables.reset(tables)
@@ -169,6 +172,8 @@ class SPEECH_OT_rules_apply(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
+        from . import live
+
         n = live.reapply(context, "apply")
         ms = live.last_timing.get("seconds", 0.0) * 1000
         self.report({"INFO"}, f"Re-animated {n} spoken line{'s' * (n != 1)} in {ms:.0f} ms")
@@ -197,6 +202,8 @@ class SPEECH_OT_ruleset_preset(bpy.types.Operator):
 
 
 def _load(op, context, path: str):
+    from . import live
+
     tables = _tables(context)
     try:
         sections = load_into_tables(tables, path)
@@ -277,6 +284,8 @@ class SPEECH_OT_compare_ab(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        from . import speaking
+
         obj = context.active_object
         if obj is None or obj.type != "MESH" or not speaking.our_actions(obj):
             cls.poll_message_set("Speak a line on the active face first")
@@ -292,6 +301,9 @@ class SPEECH_OT_compare_ab(bpy.types.Operator):
 
 def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     """Duplicate ``obj`` to its side (or refresh the existing copy) and re-animate its lines with rules off."""
+    from . import live, manage, speaking
+    from .lines import PROP_UTTERANCE, stored_settings
+
     name = speaking.fit(f"{obj.name} (no coarticulation)")
     old = bpy.data.objects.get(name)
     if old is not None and old.get(live.AB_PROP):
@@ -309,11 +321,11 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     # sound strips, markers and WAVs stay the original's), then they are re-animated with the twin's rules
     speaking.claim(copy)
     for action in speaking.our_actions(copy):
-        if live.PROP_UTTERANCE not in action:
+        if PROP_UTTERANCE not in action:
             continue
         try:
             live.reanimate_action(copy, action, rule_tables.rulebook(context.scene),
-                                  live.current_settings(context.scene, live.stored_settings(action), copy))
+                                  live.current_settings(context.scene, stored_settings(action), copy))
         except core.SpeechError as exc:
             print(f"Expressive Speech: {exc}")
     return copy

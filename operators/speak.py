@@ -8,7 +8,7 @@ import bpy
 
 from ..props import preferences
 from .. import core
-from . import sources, speaking
+from .target import FaceOperator
 
 LONG_SCRIPT_WORDS = 300  # from here on Speak runs with a progress bar and can be cancelled with Esc
 
@@ -45,6 +45,8 @@ def _character(context, settings):
 
 
 def _options(context, props, op) -> speaking.SpeakOptions:
+    from . import sources, speaking
+
     prefs = preferences.get(context)
     if op.properties.is_property_set("start_frame"):
         start = op.start_frame
@@ -58,7 +60,7 @@ def _options(context, props, op) -> speaking.SpeakOptions:
     return sources.apply(props, options, op.properties.is_property_set("start_frame"))
 
 
-class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
+class SPEECH_OT_speak(FaceOperator, bpy.types.Operator):
     """Speak the line on the active face: voice in the sequencer, lip-sync and emotions as shape-key keys"""
 
     bl_idname = "speech.speak"
@@ -75,6 +77,8 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
     coarticulation: bpy.props.BoolProperty(name="Coarticulation", default=True, options={"SKIP_SAVE"})
 
     def _prepare(self, context):
+        from . import sources, speaking
+
         props = context.scene.expressive_speech
         text = _text_of(props, self)
         settings = speaking.core_settings(props, _overrides(self), context.active_object)
@@ -82,6 +86,8 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
         return props, text, settings, _options(context, props, self)
 
     def _finish(self, context, props, result) -> set[str]:
+        from . import sources, speaking
+
         obj = context.active_object
         # the line's own start: the NLA strip begins earlier, by the expression's lead-in
         speaking.remember_line(props, result.performance, float(result.action.get(speaking.PROP_START,
@@ -95,6 +101,8 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
         return {"FINISHED"}
 
     def execute(self, context):
+        from . import speaking
+
         try:
             props, text, settings, options = self._prepare(context)
             rig, meshes = _character(context, settings)
@@ -106,6 +114,8 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
         return self._finish(context, props, result)
 
     def invoke(self, context, event):
+        from . import speaking
+
         try:
             props, text, settings, options = self._prepare(context)
             rig, meshes = _character(context, settings)
@@ -151,6 +161,8 @@ class SPEECH_OT_speak(speaking.FaceOperator, bpy.types.Operator):
         context.workspace.status_text_set(None)
 
     def modal(self, context, event):
+        from . import speaking
+
         state = self._state
         if event.type == "ESC":
             state["cancel"] = True

@@ -19,13 +19,13 @@ from . import blender_api as api
 from .lines import (MARKER_PREFIX, PROP_MARKER_FRAMES, PROP_MARKERS, PROP_OBJECT, PROP_SOUND, PROP_START,
                     PROP_TEXT, PROP_WAV, STRIP_PREFIX, TRACK_NAME, TargetError, claim, fit, forget_line, our_actions,
                     shape_key_names, store, temp_audio_dir)
+from .target import FaceOperator, check_frames, check_target
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
     from ..core import Performance, Settings
 
 LABEL_CHARS = 40
-MAX_FRAME = 1048574  # Blender's frame range (MAXFRAME; MINAFRAME is its negative)
 
 
 @dataclass
@@ -62,45 +62,6 @@ class SpeakResult:
         if self.missing:
             text += f"; missing shape keys: {', '.join(self.missing)}"
         return text
-
-
-def check_target(obj: bpy.types.Object | None) -> bpy.types.Object:
-    """The object to speak on, or a TargetError saying what is wrong with it."""
-    if obj is None:
-        raise TargetError("no active object: select a mesh with shape keys (or add Mesh ▸ Demo Head)")
-    if obj.type != "MESH":
-        raise TargetError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh with shape keys")
-    if not shape_key_names(obj):
-        raise TargetError(f"'{obj.name}' has no shape keys to animate (try Add ▸ Mesh ▸ Demo Head)")
-    linked = next((i for i in (obj, obj.data, obj.data.shape_keys)
-                   if i.library is not None or i.override_library is not None), None)
-    if linked is not None:
-        lib = linked.library or linked.override_library.reference.library
-        where = f" from '{lib.filepath}'" if lib is not None else ""
-        raise TargetError(f"'{obj.name}' is linked{where}: its shape keys cannot keep animation in this file; "
-                          "speak on the face in its own .blend, or make it local (Object ▸ Relations ▸ Make Local)")
-    return obj
-
-
-def check_frames(first: float, last: float | None = None) -> None:
-    """A TargetError when a line would start (or end) outside Blender's frame range; checked before writing."""
-    for frame in (first, first if last is None else last):
-        if not -MAX_FRAME <= frame <= MAX_FRAME:
-            raise TargetError(f"start frame {first:.0f} puts the line outside Blender's frame range "
-                              f"(−{MAX_FRAME}…{MAX_FRAME}); nothing was written")
-
-
-class FaceOperator:
-    """Operator mixin: available on a mesh with shape keys, else greyed with the reason as hint."""
-
-    @classmethod
-    def poll(cls, context):
-        try:
-            check_target(context.active_object)
-        except TargetError as exc:
-            cls.poll_message_set(str(exc))
-            return False
-        return True
 
 
 def find_target(context_or_scene, name: str | None = None) -> bpy.types.Object:

@@ -77,25 +77,32 @@ def main(argv: list[str]) -> int:
     if args.jobs is not None and args.jobs < 1:
         print("expressive_speech batch: error: --jobs must be at least 1", file=err)
         return EXIT_BAD_INPUT
+    early = None  # local workers start while the manifest is validated (a bad manifest stops them unused)
     try:
         from .config import LineChecker
         from .manifest import validate
+        from .runner import InlinePool, ProcessPool, default_jobs, run_batch
 
         config = config_from(args)
+        if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:
+            early = ProcessPool(args.jobs or default_jobs())
+            early.start_workers()
         counts = validate(args.manifest, LineChecker(config))
         kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
         if args.dry_run:
             print(f"{args.manifest}: {counts['lines']} lines ({kinds}): the manifest is valid")
             return EXIT_OK
-        from .runner import InlinePool, ProcessPool, default_jobs, run_batch
-
         if args.scheduler:
             from .dask_runner import DaskPool
 
             pool = DaskPool(args.scheduler, args.scheduler_timeout)
+        elif early is not None and counts["lines"] > 1:
+            pool, early = early, None
         else:
-            jobs = min(args.jobs or default_jobs(), counts["lines"])
-            pool = InlinePool() if jobs <= 1 else ProcessPool(jobs)
+            pool = InlinePool()
+        if early is not None:  # one line: it runs here
+            early.close(cancel=True)
+            early = None
         try:
             args.out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -104,6 +111,8 @@ def main(argv: list[str]) -> int:
         report, summary = run_batch(args.manifest, args.out, config, pool, counts["lines"], resume=args.resume,
                                     progress=not args.no_progress)
     except SpeechError as exc:
+        if early is not None:
+            early.close(cancel=True)
         lines = str(exc).splitlines() or [""]
         for line in lines:
             print(f"expressive_speech batch: error: {line}", file=err)

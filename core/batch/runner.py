@@ -42,6 +42,10 @@ def _warm() -> None:
     default_rules()
 
 
+def _ready() -> None:
+    """The task that starts a worker ahead of the first line."""
+
+
 class ProcessPool:
     """``--jobs N``: N worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
 
@@ -58,6 +62,20 @@ class ProcessPool:
             self._context = multiprocessing.get_context("spawn")
         self._pool = self._start()
         self._retried: set[str] = set()
+
+    def start_workers(self) -> None:
+        """Start the workers in the background: the forkserver's preload (the pipeline's imports, the rules)
+        and the forks overlap the client's own start (validating the manifest) instead of following it."""
+        import threading
+
+        def start() -> None:
+            try:
+                for future in [self._pool.submit(_ready) for _ in range(self.workers)]:
+                    future.result()
+            except Exception:  # noqa: BLE001 - a pool that cannot start fails the first line, with its message
+                pass
+
+        threading.Thread(target=start, name="expressive-speech-workers", daemon=True).start()
 
     def _start(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)

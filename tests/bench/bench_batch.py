@@ -36,11 +36,16 @@ def write_manifest(path: Path, rows: list[dict]) -> Path:
     return path
 
 
+# bytecode cached, as an installed package has it (each run is a fresh interpreter, its forkserver another)
+ENV = dict(os.environ, PYTHONPYCACHEPREFIX=tempfile.mkdtemp(prefix="bench-batch-pyc-"))
+ENV.pop("PYTHONDONTWRITEBYTECODE", None)
+
+
 def batch(manifest: Path, out: Path, *args: str) -> tuple[float, dict]:
     """Run the CLI; (wall seconds, report summary)."""
     t = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "expressive_speech", "batch", str(manifest), "--out", str(out),
-                        "--no-progress", *args], capture_output=True, text=True)
+                        "--no-progress", *args], capture_output=True, text=True, env=ENV)
     seconds = time.perf_counter() - t
     if r.returncode != 0:
         raise SystemExit(f"batch failed ({r.returncode}): {r.stderr[-2000:]}")
@@ -71,6 +76,7 @@ def machine_speedup(jobs: int) -> float:
 def speedup(name: str, manifest: Path, tmp: Path, jobs: int, repeat: int) -> None:
     """Best of ``repeat`` interleaved runs each (a shared machine's load comes and goes), whole CLI runs."""
     t1 = tn = float("inf")
+    batch(manifest, tmp / f"{name}-warm", "--jobs", str(jobs))  # writes the bytecode: not counted
     for n in range(repeat):
         t, s1 = batch(manifest, tmp / f"{name}-1-{n}", "--jobs", "1")
         t1 = min(t1, t)

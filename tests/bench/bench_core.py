@@ -93,7 +93,9 @@ def main() -> None:
     argv = ["--text-file", str(work / "script.txt"), "--out", str(work / "out")]
     start_argv = ["--text", "Hi", "--out", str(work / "hi")]
     package_parent = str(Path(sys.modules["expressive_speech"].__file__).parents[1])
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [package_parent, os.environ.get("PYTHONPATH")]))}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [package_parent, os.environ.get("PYTHONPATH")])),
+           "PYTHONPYCACHEPREFIX": tempfile.mkdtemp(prefix="bench-core-pyc-")}  # bytecode cached, as installed
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     perform("warm up", Settings(), rules)
     cli_in_process(start_argv)  # the CLI's modules loaded: what follows times its work, not its imports
     t = best_of({"espeak": lambda: espeak.synthesize(plain), "pipeline": lambda: perform(text, Settings(), rules),

@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from expressive_speech import core  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import manage, speaking  # noqa: E402
+from expressive_speech.operators.baked import BAKED_PROP  # noqa: E402
 
 LINE = "<surprised>Hi <happy*0.8>Susie, how are you today?"
 
@@ -446,12 +447,12 @@ def test_bake_matches_evaluation_and_exports_gltf_weights(head, tmp_path):
 
     assert bpy.ops.speech.bake() == {"FINISHED"}
     baked = key.animation_data.action
-    assert baked is not None and baked.get(manage.BAKED_PROP) == head.name
+    assert baked is not None and baked.get(BAKED_PROP) == head.name
     assert all(s.mute for s in _speech_strips(key))
     post = np.array([[_evaluated(key, f).key_blocks[n].value for n in names] for f in frames])
     np.testing.assert_allclose(post, pre, atol=1e-4)
     assert bpy.ops.speech.bake() == {"FINISHED"}  # re-bake replaces the old bake
-    assert [a for a in bpy.data.actions if a.get(manage.BAKED_PROP)] == [key.animation_data.action]
+    assert [a for a in bpy.data.actions if a.get(BAKED_PROP)] == [key.animation_data.action]
 
     out = tmp_path / "face.gltf"
     options = {"filepath": str(out), "export_format": "GLTF_SEPARATE", "use_selection": True,

@@ -81,7 +81,7 @@ def test_operators_are_undoable_and_searchable():
         assert cls.__doc__ and cls.bl_label
 
 
-def test_register_imports_no_speech_engine_and_no_heavy_core_module():
+def test_register_imports_no_speech_engine_no_heavy_core_module_and_no_operator_machinery():
     """In a fresh process, so that nothing earlier (other tests) has imported eSpeak, phonemizer or the pipeline.
     (How long register() takes is measured in tests/bench/bench_register.py.)"""
     script = textwrap.dedent("""
@@ -92,6 +92,10 @@ def test_register_imports_no_speech_engine_and_no_heavy_core_module():
         heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("phonemizer", "espeakng_loader", "soundfile")
                        or (m.startswith("expressive_speech.core.")
                            and m not in ("expressive_speech.core.errors", "expressive_speech.core.animation_settings")))
+        # the operators' machinery loads on first use: registering needs only the operator classes
+        heavy += sorted(m for m in sys.modules if m.startswith("expressive_speech.operators.")
+                        and m.split(".")[2] in ("speaking", "sources", "cli", "batch", "headless", "lines",
+                                                "character", "blender_api", "demo_head_mesh"))
         print("HEAVY", heavy)
         assert hasattr(bpy.types.Scene, "expressive_speech")
         expressive_speech.unregister()

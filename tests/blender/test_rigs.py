@@ -13,6 +13,7 @@ from expressive_speech.props import rig_table  # noqa: E402
 from expressive_speech.core import available_rigs, detect_rig, load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import character, manage, speaking  # noqa: E402
+from expressive_speech.operators.baked import BAKED_PROP  # noqa: E402
 
 LINE = "<surprised>Hi <happy*0.8>Susie, <sad>how are <angry>you <fearful>today, <disgusted>my friend?"
 PRESETS = ("facegen", "arkit", "oculus", "vrchat", "vrm1", "vrm0", "vroid", "preston_blair", "rhubarb", "mpfb")
@@ -280,7 +281,7 @@ def test_character_speak_operator_respeak_live_bake_clear(scene):
     # bake flattens each mesh (a mesh that cannot be baked is reported, the others still are)
     assert bpy.ops.speech.bake() == {"FINISHED"}
     for obj in (head, teeth, eyes):  # one action for the character (a slot per mesh: one glTF clip)
-        assert obj.data.shape_keys.animation_data.action.get(manage.BAKED_PROP) == head.name
+        assert obj.data.shape_keys.animation_data.action.get(BAKED_PROP) == head.name
     # clear removes the line from all of them
     assert bpy.ops.speech.clear() == {"FINISHED"}
     for obj in (head, teeth, eyes):
