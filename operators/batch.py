@@ -37,11 +37,13 @@ def add_arguments(p) -> None:
     g.add_argument("--bake", action="store_true", help="flatten each face's lines into one active action")
     g.add_argument("--export-gltf", metavar="DIR", help="write DIR/<character>.glb, one animation per line id")
     g.add_argument("--dry-run", action="store_true", help="validate the manifest against the scene and stop")
+    g.add_argument("--report", metavar="FILE", help="write a JSON report: per line its face, frames, status, "
+                   "warnings and error; the outputs; the exit status (written whatever the outcome)")
 
 
 def wants_batch(argv: list[str]) -> bool:
     """Whether the command line is a batch job (or uses one of its flags without --batch)."""
-    flags = ("--batch", "--gap", "--silent", "--bake", "--export-gltf", "--dry-run")
+    flags = ("--batch", "--gap", "--silent", "--bake", "--export-gltf", "--dry-run", "--report")
     return any(a.split("=", 1)[0] in flags for a in argv)
 
 
@@ -60,32 +62,66 @@ class Placed:
 
 def run(argv: list[str], build_parser, context) -> int:
     """The whole batch job; one line per result or error, returns the exit status (never raises)."""
+    args = None
     try:
         args = build_parser().parse_args(argv)
         plan = _plan(args, context)
         if args.dry_run:
             print(f"speak: {args.batch}: {len(plan.lines)} lines on {len(plan.faces)} faces: the manifest is valid")
-            return EXIT_OK
+            return _reported(args, EXIT_OK)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     except core.SpeechError as exc:
         for line in str(exc).splitlines() or ["unknown error"]:
             print(f"speak: error: {_one_line(line)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _reported(args, EXIT_BAD_INPUT, error=_one_line(exc))
     except Exception as exc:  # noqa: BLE001 - a headless job reports, it does not dump a traceback
         print(f"speak: error: internal error ({type(exc).__name__}): {_one_line(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _reported(args, EXIT_BAD_INPUT, error=f"internal error ({type(exc).__name__}): {_one_line(exc)}")
     results = [_place(plan, line, context) for line in plan.lines]
     failed = [r for r in results if r.error]
     ok = len(results) - len(failed)
     print(f"speak: batch: {ok} of {len(results)} lines placed" +
           (f", {len(failed)} failed ({', '.join(r.line.id for r in failed[:10])})" if failed else ""))
+    outputs: dict = {}
     try:
-        _finish(args, plan, results, context.scene)
+        _finish(args, plan, results, context.scene, outputs)
     except (core.SpeechError, OSError, RuntimeError, ValueError) as exc:
         print(f"speak: error: {_one_line(exc)}", file=sys.stderr)
+        return _reported(args, EXIT_OUTPUT, results, _one_line(exc), outputs)
+    return _reported(args, EXIT_FAILED_LINES if failed else EXIT_OK, results, outputs=outputs)
+
+
+def _reported(args, code: int, results: list[Placed] = (), error: str | None = None,
+              outputs: dict | None = None) -> int:
+    """Write ``--report`` (atomically: a farm never reads half a report) and return ``code``; a report that
+    cannot be written is an output failure."""
+    if args is None or not getattr(args, "report", None):
+        return code
+    import json
+
+    lines = [{"id": r.line.id, "line": r.line.lineno, "face": r.face, "status": "failed" if r.error else "ok",
+              "start": r.start if not r.error else None, "end": r.end if not r.error else None,
+              "warnings": [_one_line(w) for w in r.warnings], "error": r.error} for r in results]
+    doc = {"manifest": args.batch, "exit": code, "error": error,
+           "summary": {"lines": len(lines), "placed": sum(e["status"] == "ok" for e in lines),
+                       "failed": sum(e["status"] == "failed" for e in lines)},
+           "outputs": outputs or {}, "lines": lines}
+    path = Path(args.report).absolute()
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps(doc, indent=1, ensure_ascii=False), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:  # its folder could not be made
+            pass
+        print(f"speak: error: cannot write the report {path}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_OUTPUT
-    return EXIT_FAILED_LINES if failed else EXIT_OK
+    print(f"speak: report {path}")
+    return code
 
 
 def _one_line(text) -> str:
@@ -244,8 +280,8 @@ def _place(plan: _Plan, line, context) -> Placed:
     return placed
 
 
-def _finish(args, plan: _Plan, results: list[Placed], scene) -> None:
-    """Bake, save, export: what was placed is kept even when some lines failed."""
+def _finish(args, plan: _Plan, results: list[Placed], scene, outputs: dict) -> None:
+    """Bake, save, export: what was placed is kept even when some lines failed; ``outputs`` gets the files."""
     by_face: dict[str, list[Placed]] = {}
     for r in results:
         if r.error is None:
@@ -258,7 +294,8 @@ def _finish(args, plan: _Plan, results: list[Placed], scene) -> None:
         for name in by_face:
             bake_lines(scene, bpy.data.objects[name])
     if args.output:
-        print(f"speak: saved {save_blend(args.output)}")
+        outputs["blend"] = str(save_blend(args.output))
+        print(f"speak: saved {outputs['blend']}")
     if args.export_gltf:
         from . import blender_api as api
 
@@ -267,6 +304,7 @@ def _finish(args, plan: _Plan, results: list[Placed], scene) -> None:
         for name, placed in by_face.items():
             path = os.path.join(folder, _file_name(name) + ".glb")
             clips = api.export_shape_key_clips(bpy.data.objects[name], [(r.line.id, r.action) for r in placed], path)
+            outputs.setdefault("gltf", {})[name] = {"file": path, "clips": list(clips)}
             print(f"speak: glTF {path} ({len(clips)} clips)")
 
 

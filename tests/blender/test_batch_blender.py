@@ -127,3 +127,34 @@ def test_dry_run_validates_only(two_faces, capsys, tmp_path):
     rc, stdout, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--dry-run")
     assert rc == 0, err
     assert "3 lines on 2 faces" in stdout and not strips("Anna")
+
+
+def test_report_file_says_what_a_farm_needs(two_faces, capsys, tmp_path):
+    """--report: per line its face, frames, status and error, the outputs and the exit status — for every outcome."""
+    (tmp_path / "broken.TextGrid").write_text("not a TextGrid", encoding="utf-8")
+    rows = [ROWS[0], {"id": "b9", "character": "Bob", "timings": "broken.TextGrid"}, ROWS[2]]
+    out, report = tmp_path / "out.blend", tmp_path / "reports" / "scene.json"
+    rc, stdout, err = speak(capsys, "--batch", manifest(tmp_path, rows), "--silent", "--output", out,
+                            "--export-gltf", tmp_path / "gltf", "--report", report)
+    assert rc == 1
+    doc = json.loads(report.read_text(encoding="utf-8"))
+    assert doc["exit"] == 1 and doc["summary"] == {"lines": 3, "placed": 2, "failed": 1}
+    by_id = {e["id"]: e for e in doc["lines"]}
+    assert [e["id"] for e in doc["lines"]] == ["a1", "b9", "a2"]
+    assert by_id["b9"]["status"] == "failed" and by_id["b9"]["line"] == 2 and by_id["b9"]["error"] in err
+    a1, a2 = by_id["a1"], by_id["a2"]
+    assert a1["face"] == a2["face"] == "Anna" and a1["status"] == a2["status"] == "ok"
+    assert a1["end"] < a2["start"]  # one after another on Anna
+    assert [m.frame for m in two_faces.timeline_markers if m.name == "a2"] == [int(round(a2["start"]))]
+    assert doc["outputs"]["blend"] == str(out) and doc["outputs"]["gltf"]["Anna"]["clips"] == ["a1", "a2"]
+    assert not list(report.parent.glob(".*.tmp"))
+    # bad input: nothing placed, the report says why and exit 2
+    rows = [ROWS[0], {"id": "c1", "character": "Carl", "text": "Hi"}]
+    rc, _, err = speak(capsys, "--batch", manifest(tmp_path, rows), "--silent", "--output", out, "--report", report)
+    doc = json.loads(report.read_text(encoding="utf-8"))
+    assert rc == 2 and doc["exit"] == 2 and doc["lines"] == [] and "Carl" in doc["error"]
+    # a report that cannot be written is an output failure
+    (tmp_path / "file").write_text("x")
+    rc, _, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--silent", "--output", out,
+                       "--report", tmp_path / "file" / "r.json")
+    assert rc == 3 and "cannot write the report" in err
