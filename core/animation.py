@@ -14,7 +14,7 @@ import numpy as np
 from .animation_settings import AnimationSettings, SettingsError
 from .expressions import EXPRESSION_SHAPES, MOODS, ExpressionRules, emotion_keys
 from .gesture_rules import GestureRules, load_gestures
-from .gestures import BLINK_SHAPE, CLOSURE_PHONES, blink_times, gesture_track, vowel_test
+from .gestures import BLINK_SHAPE, CLOSURE_PHONES, blink_times, gesture_track, vowel_test, word_spans
 from .rig import ABSTRACT_CHANNELS, RigPreset
 from .script import Script
 from .visemes import MOUTH_SHAPES, MouthTrack, Segment
@@ -176,13 +176,13 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
     mouth_v = np.array([p.weights for p in peaks])
     # constraint activation rides on the mouth keys: 1 while a constrained phone is spoken
     activation = np.zeros((len(peaks), len(expressions.constraints)))
-    constrained: dict[str, list[int]] = {}  # phone → its constraints over the moods, looked up once per phone
+    rows: dict[str, list[int]] = {}  # phone → the peaks that speak it
     for r, p in enumerate(peaks):
-        ks = constrained.get(p.phone)
-        if ks is None:
-            ks = constrained[p.phone] = [k for k in (expressions.constraint_index(p.phone, e) for e in MOODS)
-                                         if k is not None]
-        activation[r, ks] = 1.0
+        rows.setdefault(p.phone, []).append(r)
+    for phone, at in rows.items():  # its constraints over the moods, looked up once per phone
+        ks = [k for k in (expressions.constraint_index(phone, e) for e in MOODS) if k is not None]
+        if ks:
+            activation[np.ix_(at, ks)] = 1.0
     mouth_all = np.hstack([mouth_v, activation])
     emo_t, emo_v = emotion_keys(script, onsets, duration, settings.emotion_ramp)
     emo_t = emo_t * fps
@@ -234,11 +234,12 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
         channels[key] = (grid[keep].astype(np.float64), v[keep].astype(np.float32))
     rules = gestures or load_gestures()
     head = np.zeros((0, 4))
+    spans = word_spans(track, len(script.words)) if settings.gestures or (settings.blinks and rig.blink) else None
     if settings.gestures:
-        gest = gesture_track(script, track, utterance, rules, settings.gesture_strength, vowel_test())
+        gest = gesture_track(script, track, utterance, rules, settings.gesture_strength, vowel_test(), spans)
         head = _gesture_channels(channels, gest, rig, fps, settings, grid if settings.per_frame else None)
     if settings.blinks and rig.blink:
-        times = blink_times(script, track, duration, rules, fps, settings.anticipation, settings.snap)
+        times = blink_times(script, track, duration, rules, fps, settings.anticipation, settings.snap, spans)
         _add_blinks(channels, blink_keys(times, fps, settings.snap),
                     tuple(dict.fromkeys(rig.blink.values())), grid if settings.per_frame else None)
     drives = rig.matrix[:len(MOUTH_SHAPES)].any(axis=0)

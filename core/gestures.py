@@ -179,9 +179,10 @@ def _relax(p: Pulse, starts: list[float], relax: float) -> Pulse:
 
 
 def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRules, strength: float = 1.0,
-                  vowel=lambda phone: False) -> GestureTrack:
-    """Brow, gaze and head keys for a line: accents, sentence ends, pause relaxing, phrase-start eye darts."""
-    spans = word_spans(track, len(script.words))
+                  vowel=lambda phone: False, spans: list[tuple[float, float] | None] | None = None) -> GestureTrack:
+    """Brow, gaze and head keys for a line: accents, sentence ends, pause relaxing, phrase-start eye darts.
+    ``spans``: the words' spans in ``track`` when the caller has them (:func:`word_spans`)."""
+    spans = word_spans(track, len(script.words)) if spans is None else spans
     mood = rules.mood_of(script.words)
 
     pulses: list[Pulse] = []
@@ -212,32 +213,32 @@ def gesture_track(script: Script, track: MouthTrack, utterance, rules: GestureRu
     # nothing moves after the audio ends (every mesh of a character keeps one strip length): a pulse still up
     # then ends there, as the line ends (a question with raised brows, a statement with the head lowered)
     end = max((mp.end for mp in track), default=0.0)
-    pulses = [p if p.t3 <= end else Pulse(p.channel, min(p.t0, end), min(p.t1, end), min(p.t2, end), end, p.amount)
-              for p in pulses]
-    corners = sorted({max(c, 0.0) for p in pulses for c in (p.t0, p.t1, p.t2, p.t3)})
-    times = np.array(corners, dtype=float)
+    t = np.array([(p.t0, p.t1, p.t2, p.t3, p.amount) for p in pulses], dtype=float).reshape(-1, 5)
+    ch = np.array([_CH[p.channel] for p in pulses], dtype=int)
+    late = t[:, 3] > end
+    t[late, :4] = np.minimum(t[late, :4], end)
+    times = np.unique(np.maximum(t[:, :4], 0.0))  # every pulse's corners, sorted
     out = np.zeros((len(times), len(_CH)))
-    _sum_pulses(pulses, times, out)
+    _sum_pulses(t, ch, times, out)
     n = len(GESTURE_CHANNELS)
     return GestureTrack(times, np.clip(out[:, :n] * strength, 0.0, 1.0), out[:, n:] * strength)
 
 
-def _sum_pulses(pulses: list[Pulse], times: np.ndarray, out: np.ndarray) -> None:
-    """Add every pulse's value at the keys inside it to ``out`` (one vectorised pass: long lines have
-    tens of thousands of pulses, each touching a few keys)."""
-    if not pulses:
+def _sum_pulses(t: np.ndarray, ch: np.ndarray, times: np.ndarray, out: np.ndarray) -> None:
+    """Add every pulse's value (rows of ``t``: t0, t1, t2, t3, amount; ``ch``: its column) at the keys inside it
+    to ``out`` (one vectorised pass: long lines have tens of thousands of pulses, each touching a few keys)."""
+    if not len(t):
         return
-    t = np.array([(p.t0, p.t1, p.t2, p.t3, p.amount) for p in pulses])
-    ch = np.array([_CH[p.channel] for p in pulses])
     i0, i3 = np.searchsorted(times, t[:, 0]), np.searchsorted(times, t[:, 3], side="right")
     n = i3 - i0
-    which = np.repeat(np.arange(len(pulses)), n)
+    which = np.repeat(np.arange(len(t)), n)
     keys = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(i0, n)
     x, r = times[keys], t[which]
     ease = lambda u: 0.5 - 0.5 * np.cos(np.pi * np.clip(u, 0.0, 1.0))  # noqa: E731
     v = r[:, 4] * (ease((x - r[:, 0]) / np.maximum(r[:, 1] - r[:, 0], 1e-9))
                    - ease((x - r[:, 2]) / np.maximum(r[:, 3] - r[:, 2], 1e-9)))
-    np.add.at(out, (keys, ch[which]), v)
+    # bincount adds in the order np.add.at would, into zeros: the same sums, without add.at's slow path
+    out += np.bincount(keys * out.shape[1] + ch[which], weights=v, minlength=out.size).reshape(out.shape)
 
 
 def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -> list[Pulse]:
@@ -264,11 +265,12 @@ def _gaze(script: Script, track: MouthTrack, spans, rules: GestureRules, mood) -
 
 
 def blink_times(script: Script, track: MouthTrack, duration: float, rules: GestureRules, fps: float,
-                anticipation: float = 0.0, snap: bool = True) -> list[float]:
+                anticipation: float = 0.0, snap: bool = True,
+                spans: list[tuple[float, float] | None] | None = None) -> list[float]:
     """Blink moments: at phrase boundaries and every min–max interval (shorter when fearful or angry), never
     closer than min_gap, shifted off any b/m/p frame; the same for the same text."""
     rng = np.random.default_rng(zlib.crc32(script.text.encode("utf-8")))
-    spans = word_spans(track, len(script.words))
+    spans = word_spans(track, len(script.words)) if spans is None else spans
     speech = [mp for mp in track if mp.phone != "sil"]
     first = speech[0].start if speech else 0.0
     phrase = sorted(a + 0.05 for a, _ in _pauses(track, rules.blink_pause) if a > first)
