@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import bpy
 
+from . import blender_api as api
 from . import edits
 
 BAKED_PROP = "speech_baked"  # on a baked action: the face's name at bake time
@@ -16,6 +17,18 @@ def baked_action(key: bpy.types.Key | None) -> bpy.types.Action | None:
     anim = key.animation_data if key is not None else None
     action = anim.action if anim is not None else None
     return action if action is not None and action.get(BAKED_PROP) else None
+
+
+def keep_if_edited(action: bpy.types.Action) -> bool:
+    """A bake the animator edited by hand becomes their own action (no longer ours, fake user): True then.
+    Not ours means the next bake writes an action of its own instead of overwriting this one."""
+    if not edits.is_edited(action):
+        return False
+    for prop in (BAKED_PROP, api.OWNER_PROP):
+        if prop in action:
+            del action[prop]
+    action.use_fake_user = True
+    return True
 
 
 def unbake(key: bpy.types.Key, lines: list[bpy.types.Action]) -> str | None:
@@ -31,9 +44,7 @@ def unbake(key: bpy.types.Key, lines: list[bpy.types.Action]) -> str | None:
         for strip in track.strips:
             if strip.action is not None and strip.action.name_full in ours:
                 strip.mute = False
-    if edits.is_edited(action):
-        del action[BAKED_PROP]
-        action.use_fake_user = True
+    if keep_if_edited(action):
         return (f"the bake '{action.name}' was edited by hand: kept (unassigned, fake user); the lines play "
                 "from their strips again; Bake again for export")
     name = action.name

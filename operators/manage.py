@@ -7,17 +7,19 @@ import bpy
 from .target import FaceOperator, TargetError
 
 
-def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = True) -> int:
+def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = True,
+                kept: list[str] | None = None) -> int:
     """Remove our strips, actions, sound strips and markers for ``obj`` — and, with ``linked``, for the other
-    meshes of its lines (a character's teeth, eyes); nothing else. Returns the lines removed from ``obj``."""
+    meshes of its lines (a character's teeth, eyes); nothing else. Returns the lines removed from ``obj``.
+    A bake edited by hand is kept as the animator's own action (fake user); ``kept`` gets its name."""
     from . import rest, speaking
     from . import character
 
     speaking.claim(obj)  # a duplicate's lines become its own first: Clear on a copy never touches the original
     others = character.linked_meshes(scene, obj) if linked else []
-    n = _clear_one(scene, obj)
+    n = _clear_one(scene, obj, kept)
     for other in others:
-        _clear_one(scene, other)
+        _clear_one(scene, other, kept)
     rest.restore_end(scene, _last_line_end(scene))
     return n
 
@@ -37,9 +39,16 @@ def _last_line_end(scene: bpy.types.Scene) -> float | None:
     return max(ends) if ends else None
 
 
-def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
+def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object, kept: list[str] | None = None) -> int:
     from . import blender_api as api, rest, speaking
-    from .baked import BAKED_PROP
+    from .baked import BAKED_PROP, keep_if_edited
+
+    def drop_bake(action: bpy.types.Action) -> None:
+        if keep_if_edited(action):
+            if kept is not None and action.name not in kept:
+                kept.append(action.name)
+        elif action.users == 0:
+            bpy.data.actions.remove(action)
 
     key = obj.data.shape_keys
     actions = speaking.our_actions(obj)
@@ -49,15 +58,14 @@ def _clear_one(scene: bpy.types.Scene, obj: bpy.types.Object) -> int:
     if key is not None:
         api.remove_nla_strips(key, lambda s: s.action is not None and s.action.name_full in ours)
         baked = key.animation_data.action if key.animation_data else None
-        if baked is not None and baked.get(BAKED_PROP):
+        if baked is not None and baked.get(BAKED_PROP):  # recorded under the face's name, which may have changed
             key.animation_data.action = None
-            if baked.users == 0:  # recorded under the face's name, which may have changed since
-                bpy.data.actions.remove(baked)
+            drop_bake(baked)
     for action in actions:
         if action.users == 0:
             bpy.data.actions.remove(action)
     for action in [a for a in bpy.data.actions if a.get(BAKED_PROP) == obj.name and a.users == 0]:
-        bpy.data.actions.remove(action)
+        drop_bake(action)
     if not speaking.our_actions(obj):
         rest.restore(key)
     return len(actions)
@@ -123,8 +131,12 @@ class SPEECH_OT_clear(FaceOperator, bpy.types.Operator):
 
     def execute(self, context):
         obj = context.active_object
-        n = clear_lines(context.scene, obj)
+        kept: list[str] = []
+        n = clear_lines(context.scene, obj, kept=kept)
         self.report({"INFO"}, f"Removed {n} spoken line{'s' * (n != 1)} from '{obj.name}'")
+        if kept:
+            self.report({"WARNING"}, f"kept the bake{'s' * (len(kept) > 1)} {', '.join(repr(k) for k in kept)}: "
+                                     "edited by hand, now your own action (unassigned, fake user)")
         return {"FINISHED"}
 
 

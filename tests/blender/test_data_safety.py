@@ -241,6 +241,42 @@ def test_lines_spoken_after_bake_show_and_baked_lines_play_once(head):
     np.testing.assert_allclose(_values(head, range(1, 20)), first, atol=2e-3)  # once, not twice
 
 
+def test_clear_keeps_a_bake_edited_by_hand(head, capfd):
+    """Clear removes our bake, but one the animator edited is their work: kept as their own action, with a warning."""
+    key = head.data.shape_keys
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    bake = key.animation_data.action
+    fc = next(iter(api.action_fcurves(bake)))
+    fc.keyframe_points[len(fc.keyframe_points) // 2].co.y += 0.3  # the animator's fix to the bake
+    edited = _keys(bake)
+    name = bake.name
+    assert bpy.ops.speech.clear() == {"FINISHED"}
+    out = capfd.readouterr()
+    assert "kept the bake" in out.out + out.err
+    kept = bpy.data.actions.get(name)
+    assert kept is not None and kept.use_fake_user and _keys(kept) == edited
+    assert not speaking.our_actions(head) and key.animation_data.action is None
+    # an untouched bake still goes with the lines
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    untouched = key.animation_data.action.name
+    assert untouched != name and _keys(bpy.data.actions[name]) == edited  # a new bake never overwrites it
+    assert bpy.ops.speech.clear() == {"FINISHED"}
+    assert bpy.data.actions.get(untouched) is None and _keys(bpy.data.actions[name]) == edited
+    # a new line spoken over an edited bake keeps it the same way, and the next Bake is an action of its own
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    bake = key.animation_data.action
+    fc = next(iter(api.action_fcurves(bake)))
+    fc.keyframe_points[0].co.y += 0.2
+    second, edited2 = bake.name, _keys(bake)
+    assert bpy.ops.speech.speak(text="Another line", start_frame=60) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    assert key.animation_data.action.name not in (name, second)
+    assert _keys(bpy.data.actions[second]) == edited2 and _keys(bpy.data.actions[name]) == edited
+
+
 # --- 17: the add-on's own files and end frame ------------------------------------------------------------------
 
 
