@@ -26,12 +26,23 @@ PROP_LINE = "speech_line"  # the same id on every action of one spoken line (cha
 PROP_WAV = "speech_wav"    # the WAV this add-on wrote for the line (deleted with the line; never a user's file)
 
 
-def temp_audio_dir() -> str:
-    """Audio of lines spoken in an unsaved .blend (packed into it); not "expressive_speech": a folder of the
-    package's name in a temp dir on sys.path would shadow the package."""
-    import tempfile  # not at register: it pulls in shutil, bz2, lzma
+_temp_audio: list[str] = []
 
-    return os.path.join(tempfile.gettempdir(), "expressive-speech-audio")
+
+def temp_audio_dir() -> str:
+    """Audio of lines spoken in an unsaved .blend (packed into it), in a folder of this Blender's own: two
+    Blenders speaking the same line on faces of the same name would otherwise write, and Clear delete, one
+    file. Removed when Blender exits (the audio is packed by then). Not "expressive_speech": a folder of the
+    package's name in a temp dir on sys.path would shadow the package."""
+    if not _temp_audio:
+        import atexit
+        import shutil
+        import tempfile  # not at register: it pulls in shutil, bz2, lzma
+
+        folder = os.path.join(tempfile.gettempdir(), f"expressive-speech-audio-{os.getpid()}")
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        _temp_audio.append(folder)
+    return _temp_audio[0]
 
 
 def fit(name: str, limit: int = 63) -> str:

@@ -277,6 +277,34 @@ def test_clear_keeps_a_bake_edited_by_hand(head, capfd):
     assert _keys(bpy.data.actions[second]) == edited2 and _keys(bpy.data.actions[name]) == edited
 
 
+def test_another_blender_clearing_the_same_line_leaves_this_ones_audio(head):
+    """Two Blenders, unsaved files, the same line on faces of the same name: each writes (and Clear deletes) its
+    own temp WAV, so the other's sound strip keeps its file."""
+    import subprocess
+    import sys
+    import textwrap
+
+    assert not bpy.data.filepath
+    assert bpy.ops.speech.speak(text="Did you see that?", start_frame=1) == {"FINISHED"}
+    (action,) = speaking.our_actions(head)
+    wav = action["speech_wav"]
+    assert os.path.isfile(wav)
+    other = textwrap.dedent(f"""
+        import bpy, expressive_speech
+        expressive_speech.register()
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        assert bpy.ops.speech.add_demo_head() == {{"FINISHED"}}
+        bpy.context.active_object.name = {head.name!r}
+        assert bpy.ops.speech.speak(text="Did you see that?", start_frame=1) == {{"FINISHED"}}
+        assert bpy.ops.speech.clear() == {{"FINISHED"}}
+        expressive_speech.unregister()
+    """)
+    env = dict(os.environ, PYTHONPATH=os.environ["EXPRESSIVE_SPEECH_TEST_PARENT"])
+    done = subprocess.run([sys.executable, "-c", other], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert os.path.isfile(wav)
+
+
 # --- 17: the add-on's own files and end frame ------------------------------------------------------------------
 
 
