@@ -17,7 +17,7 @@ import bpy
 
 from .. import core
 from . import speaking
-from .headless import save_blend, voice_overrides
+from .headless import save_blend, voice_overrides, writable_output
 from .lines import PROP_MARKER_FRAMES, PROP_MARKERS
 
 EXIT_OK, EXIT_FAILED_LINES, EXIT_BAD_INPUT, EXIT_OUTPUT = 0, 1, 2, 3
@@ -95,7 +95,7 @@ def run(argv: list[str], build_parser, context) -> int:
 def _reported(args, code: int, results: list[Placed] = (), error: str | None = None,
               outputs: dict | None = None) -> int:
     """Write ``--report`` (atomically: a farm never reads half a report) and return ``code``; a report that
-    cannot be written is an output failure."""
+    cannot be written is an output failure (its path was checked with the others: bad input says so already)."""
     if args is None or not getattr(args, "report", None):
         return code
     import json
@@ -118,6 +118,8 @@ def _reported(args, code: int, results: list[Placed] = (), error: str | None = N
             tmp.unlink(missing_ok=True)
         except OSError:  # its folder could not be made
             pass
+        if code == EXIT_BAD_INPUT:
+            return code
         print(f"speak: error: cannot write the report {path}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_OUTPUT
     print(f"speak: report {path}")
@@ -151,9 +153,11 @@ def _plan(args, context) -> _Plan:
         raise core.SpeechError("--gap, --silent, --bake, --export-gltf and --dry-run go with --batch MANIFEST")
     if not args.output and not args.export_gltf and not args.dry_run:
         raise core.SpeechError("--batch needs --output FILE.blend and/or --export-gltf DIR (else nothing is kept)")
-    for path in (args.output, args.export_gltf and os.path.join(args.export_gltf, "x")):
+    for path, what, extensions in ((args.output, "the .blend", {".blend"}),
+                                   (args.export_gltf and os.path.join(args.export_gltf, "x.glb"), "the glTF", None),
+                                   (args.report, "the report", None)):
         if path:
-            _writable_folder(path)
+            writable_output(path, what, extensions)
     fps = scene.render.fps / scene.render.fps_base
     gap = args.gap if args.gap is not None else round(0.5 * fps)
     if gap < 0 or not math.isfinite(gap):
@@ -199,16 +203,6 @@ def _check_bakeable(obj) -> None:
     if anim is not None and anim.action is not None and not anim.action.get(BAKED_PROP):
         raise speaking.TargetError(f"--bake: '{obj.name}' shape keys already have an active action "
                                    f"('{anim.action.name}'); push it down to the NLA first")
-
-
-def _writable_folder(path: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as exc:
-        raise core.SpeechError(f"cannot create the folder for {path}: {exc.strerror or exc}") from None
-    if not os.access(folder, os.W_OK):
-        raise core.SpeechError(f"cannot write {path}: folder {folder} is not writable")
 
 
 def _line_settings(plan: _Plan, line, obj) -> tuple[core.Settings, speaking.SpeakOptions, str]:

@@ -10,7 +10,7 @@ import bpy
 
 from .. import core
 from . import sources, speaking
-from .headless import audio_folder, find_face, open_mouth_frame, save_blend, voice_overrides
+from .headless import audio_folder, find_face, open_mouth_frame, save_blend, voice_overrides, writable_output
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,26 +51,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _writable_folder(path: str, what: str, extensions=None) -> str:
-    """Refuse an output path before the work: a folder, an unknown extension, an unwritable file or folder."""
-    if path.endswith(("/", os.sep)) or os.path.isdir(path):
-        raise core.SpeechError(f"{what} {path} is a folder; give a file name")
-    ext = os.path.splitext(path)[1].lower()
-    if extensions is not None and ext not in extensions:
-        raise core.SpeechError(f"cannot write {what} as {ext or 'a file without extension'!r} ({path}); "
-                               f"expected {', '.join(sorted(extensions))}")
-    if os.path.exists(path) and not os.access(path, os.W_OK):
-        raise core.SpeechError(f"cannot write {what} {path}: the file is not writable")
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as exc:
-        raise core.SpeechError(f"cannot create the folder for {what} {path}: {exc.strerror or exc}") from None
-    if not os.access(folder, os.W_OK):
-        raise core.SpeechError(f"cannot write {what} {path}: folder {folder} is not writable")
-    return folder
-
-
 def check_outputs(args) -> None:
     """Every output of the job (--output, --render, --still) is a writable file of a known type, before the work."""
     from . import blender_api as api
@@ -79,7 +59,7 @@ def check_outputs(args) -> None:
                                    (args.render, "the video", set(api.VIDEO_FORMATS)),
                                    (args.still, "the still", set(api.STILL_FORMATS))):
         if path:
-            _writable_folder(path, what, extensions)
+            writable_output(path, what, extensions)
 
 
 def _one_line(text: str) -> str:

@@ -74,3 +74,23 @@ def open_mouth_frame(performance) -> int:
         if w > 0 and key in tracks.channels:
             openness += w * tracks.evaluate(key, frames)
     return int(frames[int(np.argmax(openness))]) if openness.any() else int(frames[len(frames) // 2])
+
+
+def writable_output(path: str, what: str, extensions=None) -> str:
+    """Refuse an output path before the work: a folder, an unknown extension, an unwritable file or folder."""
+    if path.endswith(("/", os.sep)) or os.path.isdir(path):
+        raise core.SpeechError(f"{what} {path} is a folder; give a file name")
+    ext = os.path.splitext(path)[1].lower()
+    if extensions is not None and ext not in extensions:
+        raise core.SpeechError(f"cannot write {what} as {ext or 'a file without extension'!r} ({path}); "
+                               f"expected {', '.join(sorted(extensions))}")
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise core.SpeechError(f"cannot write {what} {path}: the file is not writable")
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise core.SpeechError(f"cannot create the folder for {what} {path}: {exc.strerror or exc}") from None
+    if not os.access(folder, os.W_OK):
+        raise core.SpeechError(f"cannot write {what} {path}: folder {folder} is not writable")
+    return folder

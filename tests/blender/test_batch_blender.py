@@ -153,8 +153,9 @@ def test_report_file_says_what_a_farm_needs(two_faces, capsys, tmp_path):
     rc, _, err = speak(capsys, "--batch", manifest(tmp_path, rows), "--silent", "--output", out, "--report", report)
     doc = json.loads(report.read_text(encoding="utf-8"))
     assert rc == 2 and doc["exit"] == 2 and doc["lines"] == [] and "Carl" in doc["error"]
-    # a report that cannot be written is an output failure
+    # a report that cannot be written is refused with the other outputs, before any work
     (tmp_path / "file").write_text("x")
-    rc, _, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--silent", "--output", out,
+    rc, _, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--silent", "--output", tmp_path / "b.blend",
                        "--report", tmp_path / "file" / "r.json")
-    assert rc == 3 and "cannot write the report" in err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "the report" in err
+    assert not (tmp_path / "b.blend").exists()
