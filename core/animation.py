@@ -13,7 +13,7 @@ import numpy as np
 
 from .animation_settings import AnimationSettings, SettingsError
 from .expressions import EXPRESSION_SHAPES, MOODS, ExpressionRules, emotion_keys
-from .gesture_rules import GestureRules, load_gestures
+from .gesture_rules import GAZE_CHANNELS, GESTURE_CHANNELS, GestureRules, load_gestures
 from .gestures import BLINK_SHAPE, CLOSURE_PHONES, blink_times, gesture_track, vowel_test
 from .rig import ABSTRACT_CHANNELS, RigPreset
 from .script import Script
@@ -34,8 +34,11 @@ class ShapeTracks:
     channels: dict[str, tuple[np.ndarray, np.ndarray]]
     missing: tuple[str, ...] = ()     # abstract shapes used but driving no key of the rig
     mouth_channels: tuple[str, ...] = field(default=())
-    # the head-bone hook: rows of (frame, pitch, yaw, roll) in degrees, pitch down positive; empty = no motion
+    # the head-bone hook: rows of (frame, pitch, yaw, roll) in degrees, pitch down positive, yaw to the
+    # character's left, roll its head's top to its left; empty = no motion
     head: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    # the eyes for eye bones: rows of (frame, pitch, yaw) in degrees, as the head's (the eyeLook* channels)
+    gaze: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def frame_end(self) -> float:
@@ -233,10 +236,11 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
         keep = np.ones(len(v), bool) if settings.per_frame else _significant(v)
         channels[key] = (grid[keep].astype(np.float64), v[keep].astype(np.float32))
     rules = gestures or load_gestures()
-    head = np.zeros((0, 4))
+    head, gaze = np.zeros((0, 4)), np.zeros((0, 3))
     if settings.gestures:
         gest = gesture_track(script, track, utterance, rules, settings.gesture_strength, vowel_test())
-        head = _gesture_channels(channels, gest, rig, fps, settings, grid if settings.per_frame else None)
+        head, gaze = _gesture_channels(channels, gest, rig, fps, settings, grid if settings.per_frame else None,
+                                       rules.gaze_degrees)
     if settings.blinks and rig.blink:
         times = blink_times(script, track, duration, rules, fps, settings.anticipation, settings.snap)
         _add_blinks(channels, blink_keys(times, fps, settings.snap),
@@ -245,12 +249,13 @@ def build_tracks(script: Script, track: MouthTrack, onsets, duration: float, exp
     for segments in rig.phones.values():
         drives = drives | np.any([s.weights != 0 for s in segments], axis=0)
     mouth_keys = tuple(k for c, k in enumerate(rig.keys) if drives[c])
-    return ShapeTracks(fps, duration, channels, missing, mouth_keys, head)
+    return ShapeTracks(fps, duration, channels, missing, mouth_keys, head, gaze)
 
 
 def _gesture_channels(channels: dict, gest, rig: RigPreset, fps: float, settings: AnimationSettings,
-                      grid) -> np.ndarray:
-    """Brow and gaze keys added onto the rig keys they map to (over any expression on them); the head rows."""
+                      grid, gaze_degrees: float) -> tuple[np.ndarray, np.ndarray]:
+    """Brow and gaze keys added onto the rig keys they map to (over any expression on them); the head rows and
+    the gaze rows in degrees (for eye bones)."""
     frames = gest.times * fps
     values = np.hstack([gest.values, gest.head])
     if settings.snap and len(frames):
@@ -263,9 +268,12 @@ def _gesture_channels(channels: dict, gest, rig: RigPreset, fps: float, settings
             keep = _significant(v)
             _add_blinks(channels, (frames[keep], v[keep]), (rig.keys[c],), grid, add=True)
     head = values[:, n:]
-    if not len(frames) or np.abs(head).max() <= TOLERANCE:
-        return np.zeros((0, 4))
-    return np.column_stack([frames, head])
+    col = {name: values[:, GESTURE_CHANNELS.index(name)] for name in GAZE_CHANNELS}
+    eyes = np.column_stack([col["eyeLookDown"] - col["eyeLookUp"], col["eyeLookLeft"] - col["eyeLookRight"]])
+    eyes = eyes * gaze_degrees
+    moving = lambda rows: len(frames) and np.abs(rows).max() > TOLERANCE  # noqa: E731
+    return (np.column_stack([frames, head]) if moving(head) else np.zeros((0, 4)),
+            np.column_stack([frames, eyes]) if moving(eyes) else np.zeros((0, 3)))
 
 
 # a blink: lids close in ~80 ms, hold briefly, open in ~150 ms (seconds from the blink's moment)

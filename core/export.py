@@ -59,6 +59,9 @@ def performance_json(performance, audio: str | None = None) -> dict[str, Any]:
     head = getattr(tracks, "head", None)
     if head is not None and len(head):  # head rotation for a head bone: [frame, pitch, yaw, roll] in degrees
         doc["head"] = [list(row) for row in zip(_nums(head[:, 0], 3), *(_nums(head[:, k], 3) for k in (1, 2, 3)))]
+    gaze = getattr(tracks, "gaze", None)
+    if gaze is not None and len(gaze):  # the eyes for eye bones: [frame, pitch, yaw] in degrees
+        doc["gaze"] = [list(row) for row in zip(_nums(gaze[:, 0], 3), *(_nums(gaze[:, k], 3) for k in (1, 2)))]
     return doc
 
 

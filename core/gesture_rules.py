@@ -57,6 +57,7 @@ class GestureRules:
     gaze_max: float = 0.30
     gaze_hold_min: float = 0.5
     gaze_hold_max: float = 1.5
+    gaze_degrees: float = 25.0   # an eye bone's turn at gaze weight 1 (the `gaze` track, for rigs with eye bones)
     emotions: dict[str, EmotionGesture] = field(default_factory=dict)
     file: str = "rules/gestures.toml"
 
@@ -77,7 +78,7 @@ _FIELDS = {
               "phrase_pause": ("blink_pause", 0, 5), "min_gap": ("blink_gap", 0.3, 60)},
     "gaze": {"chance": ("gaze_chance", 0, 1), "min_amplitude": ("gaze_min", 0, 1),
              "max_amplitude": ("gaze_max", 0, 1), "min_hold": ("gaze_hold_min", 0.05, 10),
-             "max_hold": ("gaze_hold_max", 0.05, 10)},
+             "max_hold": ("gaze_hold_max", 0.05, 10), "degrees": ("gaze_degrees", 0, 90)},
 }
 _EMOTION_FIELDS = {"raise": ("lift", 0, 3), "lower": ("lower", 0, 1), "speed": ("speed", 0.2, 5),
                    "motion": ("motion", 0, 3), "blink_rate": ("blink_rate", 0.1, 5)}

@@ -9,6 +9,7 @@ from .animation import AnimationSettings, SettingsError, ShapeTracks, build_trac
 from .coarticulation import RuleSet, coarticulate, load_rules
 from .errors import BackendError, TagError
 from .expressions import ExpressionRules, load_expressions
+from .gesture_rules import GestureRules, load_gestures
 from .phonemes import PhoneSet, load_phoneset
 from .prosody import ProsodyRules, load_prosody
 from .rig import RigPreset, load_rig
@@ -29,10 +30,12 @@ class RuleBook:
     coarticulation: RuleSet
     expressions: ExpressionRules
     prosody: ProsodyRules | None = None  # None: the shipped rules/prosody.toml
+    gestures: GestureRules | None = None  # None: the shipped rules/gestures.toml
 
     @classmethod
     def load(cls, folder: str | Path | None = None) -> "RuleBook":
-        """The rule files of ``folder`` (phonemes/visemes/coarticulation/expressions/prosody.toml); default: shipped."""
+        """The rule files of ``folder`` (phonemes/visemes/coarticulation/expressions/prosody/gestures.toml); default:
+        shipped."""
         def path(name: str) -> Path | None:
             if folder is None:
                 return None
@@ -41,7 +44,8 @@ class RuleBook:
 
         phoneset = load_phoneset(path("phonemes.toml"))
         return cls(phoneset, load_visemes(phoneset, path("visemes.toml")), load_rules(phoneset, path("coarticulation.toml")),
-                   load_expressions(phoneset, path("expressions.toml")), load_prosody(path("prosody.toml")))
+                   load_expressions(phoneset, path("expressions.toml")), load_prosody(path("prosody.toml")),
+                   load_gestures(path("gestures.toml")))
 
 
 _default_rules: RuleBook | None = None
@@ -152,7 +156,7 @@ def animate(script: Script, utterance: Utterance, settings: Settings | None = No
     shaped = coarticulate(mouth, table) if settings.coarticulation else mouth
     onsets = [w.start for w in utterance.words]
     tracks = build_tracks(script, shaped, onsets, utterance.duration, rules.expressions, rig, settings.animation,
-                          utterance=utterance)
+                          utterance=utterance, gestures=rules.gestures)
     warnings = list(utterance.warnings)
     if tracks.missing:
         warnings.append(f"rig preset {rig.name!r} maps no shape key for: {', '.join(tracks.missing)}")

@@ -153,3 +153,22 @@ def test_shipped_rules_load_and_settings_are_validated():
     assert g.emotions["angry"].lower > 0 and g.emotions["sad"].motion < 1 and g.emotions["fearful"].blink_rate > 1
     with pytest.raises(SettingsError, match="gesture_strength"):
         AnimationSettings(gesture_strength=3.0).validate()
+
+
+def test_gaze_track_in_degrees_for_eye_bones(spoken, rules):
+    """The eye darts also come as a (frame, pitch, yaw) track in degrees, on any rig (eye bones need no keys);
+    a RuleBook's own gestures table scales it."""
+    text = "You saw the dog on the hill?"
+    arkit, facegen = tracks(spoken, rules, text), tracks(spoken, rules, text, rig="facegen")
+    assert arkit.gaze.shape[1] == 3 and len(arkit.gaze)
+    assert np.allclose(arkit.gaze, facegen.gaze)  # not tied to the rig's eyeLook keys
+    turn = np.abs(arkit.gaze[:, 1:]).max()
+    assert 0 < turn <= rules_gaze_max_degrees()
+    wider = replace(rules, gestures=replace(load_gestures(), gaze_degrees=50.0))
+    assert np.isclose(np.abs(tracks(spoken, wider, text).gaze[:, 1:]).max(), 2 * turn)
+    assert len(tracks(spoken, rules, text, gestures=False).gaze) == 0
+
+
+def rules_gaze_max_degrees():
+    g = load_gestures()
+    return g.gaze_max * g.gaze_degrees * 3.0  # the strongest emotion's motion factor at most
