@@ -11,7 +11,7 @@ import bpy
 from .. import core
 from ..props import rig_table, rule_tables
 from . import blender_api as api
-from . import character, edits, speaking
+from . import bones, character, edits, speaking
 from .lines import PROP_SOURCE, PROP_UTTERANCE, claim, our_actions, store, stored_settings
 
 TYPE_CHECKING = False
@@ -42,7 +42,12 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
             if strip.action == result.action:
                 lo, hi = result.action.frame_range
                 strip.action_frame_start, strip.action_frame_end = lo, hi
-    return result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    total = result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    if not obj.get(AB_PROP):  # the side-by-side twin leaves the character's head to the original
+        for warning in bones.write_line(obj, result.action, performance,
+                                        bones.character_keys(obj, result.action.get(character.PROP_LINE, ""))):
+            print(f"Expressive Speech: {warning}")
+    return total
 
 
 def lines_of(scene: bpy.types.Scene, claimed: bool = True):
@@ -81,6 +86,7 @@ def reapply(context, source: str = "", include_edited: bool = False, only: str =
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)
+    bones.sweep()  # the head strips of lines deleted by hand
     done = 0
     skipped = 0
     for obj, action in list(lines_of(scene)):

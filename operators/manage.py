@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 
 from . import blender_api as api
-from . import edits, rest, speaking
+from . import bones, edits, rest, speaking
 from .baked import BAKED_PROP
 
 
@@ -16,9 +16,12 @@ def clear_lines(scene: bpy.types.Scene, obj: bpy.types.Object, linked: bool = Tr
 
     speaking.claim(obj)  # a duplicate's lines become its own first: Clear on a copy never touches the original
     others = character.linked_meshes(scene, obj) if linked else []
+    line_ids = {a.get(character.PROP_LINE) for o in [obj, *others] for a in speaking.our_actions(o)}
     n = _clear_one(scene, obj)
     for other in others:
         _clear_one(scene, other)
+    bones.remove(line_ids)
+    bones.sweep()
     rest.restore_end(scene, _last_line_end(scene))
     return n
 
@@ -144,10 +147,15 @@ class SPEECH_OT_bake(speaking.FaceOperator, bpy.types.Operator):
             except (speaking.TargetError, ValueError, RuntimeError) as exc:
                 self.report({"WARNING"}, f"not baked: {exc}")
         curves = api.action_fcurves(action)
+        ids = {a.get(character.PROP_LINE) for a in speaking.our_actions(obj)}
+        rigs = sorted({o.name for o, _s, _a in bones.bone_actions(ids)})
         self.report({"INFO"}, f"Baked '{obj.name}' speech into '{action.name}' "
                               f"({len(curves) if curves is not None else 0} shape keys)"
                               + (f" and {len(others)} more mesh{'es' * (len(others) != 1)} of the character"
-                                 if others else ""))
+                                 if others else "")
+                              # the armature's own active action is the animator's: the bones stay in their strips
+                              + (f"; the head and eye bones keep playing from their NLA strips on "
+                                 f"'{', '.join(rigs)}'" if rigs else ""))
         return {"FINISHED"}
 
 

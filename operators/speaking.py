@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import bpy
 
 from .. import core
-from . import baked, edits, owner, rest
+from . import baked, bones, edits, owner, rest
 from . import blender_api as api
 from .lines import (MARKER_PREFIX, PROP_MARKER_FRAMES, PROP_MARKERS, PROP_OBJECT, PROP_SOUND, PROP_START,
                     PROP_TEXT, PROP_WAV, STRIP_PREFIX, TRACK_NAME, TargetError, claim, fit, forget_line, our_actions,
@@ -51,6 +51,7 @@ class SpeakResult:
     key_count: int
     warnings: list[str] = field(default_factory=list)
     meshes: tuple[str, ...] = ()  # every mesh driven: the face, then the character's other meshes
+    armature: str = ""            # the armature whose head / eye bones the line turns (operators/bones.py)
 
     def summary(self, obj_name: str) -> str:
         words = len(self.performance.script.words)
@@ -59,6 +60,8 @@ class SpeakResult:
                 f"{self.key_count} keys on {len(self.written)} shape keys")
         if len(self.meshes) > 1:
             text += f"; drove {len(self.meshes)} meshes ({', '.join(self.meshes)})"
+        if self.armature:
+            text += f"; head and eye bones of '{self.armature}'"
         if self.missing:
             text += f"; missing shape keys: {', '.join(self.missing)}"
         return text
@@ -253,6 +256,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
         forget_line(scene, action, keep_files=(os.path.abspath(audio_path),) if audio_path else ())
         api.remove_nla_strips(key, lambda s, a=action: s.action == a, remove_actions=False)
     character.remove_followers([a.get(character.PROP_LINE) for a in replaced if not a.get(character.PROP_FOLLOWS)])
+    bones.remove([a.get(character.PROP_LINE) for a in replaced])
 
     action_name = fit(f"Speech {obj.name} {at}: {label}")
     own = set(shape_key_names(obj))
@@ -275,6 +279,9 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
         if old != action and old.users == 0:
             bpy.data.actions.remove(old)
     driven = character.write_followers(scene, obj, action, channels, followers, strip_name, start, label)
+    warnings += bones.write_line(obj, action, performance, names)
+    bones.sweep()
+    armature = next((o.name for o, _s, _a in bones.bone_actions({action[character.PROP_LINE]})), "")
 
     sound = None
     if audio_path:
@@ -302,7 +309,7 @@ def write_performance(scene: bpy.types.Scene, obj: bpy.types.Object, performance
     missing = tuple(sorted(wanted & set(channels) - names))
     warnings += list(performance.warnings)
     return SpeakResult(performance, strip, action, sound, audio_path, result.written, missing, result.key_count,
-                       warnings, (obj.name, *(m.name for m in driven)))
+                       warnings, (obj.name, *(m.name for m in driven)), armature)
 
 
 def remember_line(settings_group, performance: Performance, start: float) -> None:

@@ -99,6 +99,13 @@ class SPEECH_PT_animation(_SpeechPanel, bpy.types.Panel):
         for name in ("strength", "expression_strength", "min_hold", "anticipation", "emotion_ramp",
                      "use_coarticulation", "use_blinks", "use_gestures", "gesture_strength", "add_markers"):
             layout.prop(props, name)
+        obj = context.active_object
+        rig = obj.find_armature() if obj is not None and obj.type == "MESH" else None
+        rig = rig or (obj.parent if obj is not None and obj.parent is not None and obj.parent.type == "ARMATURE"
+                      else None)
+        if rig is not None:  # the character's head and eye bones (empty fields: found by name)
+            layout.prop_search(rig, "speech_head_bone", rig.data, "bones")
+            layout.prop(rig, "speech_eye_bones")
 
 
 class SPEECH_PT_last_line(_SpeechPanel, bpy.types.Panel):

@@ -142,9 +142,19 @@ def register() -> None:
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.Scene.expressive_speech = bpy.props.PointerProperty(type=SpeechSettings)
+    # on an armature: which bones the speech turns (operators/bones.py; empty: found by name, "-": none)
+    bpy.types.Object.speech_head_bone = bpy.props.StringProperty(
+        name="Head Bone", update=_live,
+        description="The bone the speech's nods turn (empty: Head, head, DEF-head, mixamorig:Head …; '-': none)")
+    bpy.types.Object.speech_eye_bones = bpy.props.StringProperty(
+        name="Eye Bones", update=_live,
+        description="Left and right eye bones, comma-separated, for the gaze where the face has no eyeLook "
+                    "shape keys (empty: LeftEye/RightEye, eye.L/eye.R …; '-': none)")
 
 
 def unregister() -> None:
+    del bpy.types.Object.speech_eye_bones
+    del bpy.types.Object.speech_head_bone
     del bpy.types.Scene.expressive_speech
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -4,7 +4,7 @@ fast shape-key actions, NLA strips, sound strips, scene helpers; tested on bpy 4
 The one place that knows Blender versions; callers import this package (`from . import blender_api as api`).
 """
 
-from .actions import WriteResult, action_fcurves, action_slot, write_shape_key_action
+from .actions import WriteResult, action_fcurves, action_slot, write_action, write_shape_key_action
 from .gltf import export_shape_key_clips, read_glb_json
 from .nla import (_all_fcurve_collections, animated_shape_keys, assign_active_action, bake_nla_into_slot,
                   bake_nla_to_action, place_nla_strip, remove_nla_strips, retarget_strip)
@@ -22,4 +22,4 @@ __all__ = ["GROUP_NAME", "OWNER_PROP", "STILL_FORMATS", "VIDEO_FORMATS", "WriteR
            "has_slotted_actions", "place_nla_strip", "read_glb_json", "remove_markers", "remove_nla_strips",
            "remove_sound_strips", "retarget_strip", "sequencer_scene_setup",
            "set_playback_sync_audio", "sound_strip_audio_start", "strip_frame_range", "version_at_least",
-           "write_shape_key_action"]
+           "write_action", "write_shape_key_action"]

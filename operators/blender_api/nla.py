@@ -1,4 +1,4 @@
-"""NLA strips of the spoken lines on a shape-key datablock: place, remove, bake into one action."""
+"""NLA strips of the spoken lines on a shape-key datablock (or an armature): place, remove, bake into one action."""
 
 from __future__ import annotations
 
@@ -26,13 +26,14 @@ def _track_has_room(track: bpy.types.NlaTrack, start: float, end: float) -> bool
 
 
 def place_nla_strip(
-    key: bpy.types.Key,
+    key: bpy.types.ID,
     action: bpy.types.Action,
     start_frame: float,
     track_name: str,
     strip_name: str,
 ) -> bpy.types.NlaStrip:
-    """Place `action` as NLA strip `strip_name` on the Key so that action frame 0 plays at `start_frame`.
+    """Place `action` as NLA strip `strip_name` on the Key (or another ID: an armature object for the head and eye
+    bones) so that action frame 0 plays at `start_frame`.
 
     An existing strip of that name is replaced (its track kept). The Key's active action and all other
     tracks and strips are left alone. If the track has no room at that time, a new track above it is used.
@@ -66,12 +67,13 @@ def place_nla_strip(
     strip.name = strip_name
     strip.frame_start_ui = start  # sub-frame start, keeping the length
     strip.action_frame_start, strip.action_frame_end = lo, hi
-    slot = action_slot(action)
+    slot = action_slot(action, key.id_type)
     if slot is not None and strip.action_slot != slot:
         strip.action_slot = slot
     # COMBINE, not REPLACE: shape-key values are offsets from 0, so speech adds onto the animator's own keys
-    # in lower tracks (a held smile) instead of masking every shape it keys. (The active action is evaluated
-    # above all strips with its own blend type, REPLACE by default, so the animator keeps the last word.)
+    # in lower tracks (a held smile) instead of masking every shape it keys; on bones it multiplies quaternions
+    # and adds Euler angles, so a nod rides on the body animation below. (The active action is evaluated above
+    # all strips with its own blend type, REPLACE by default, so the animator keeps the last word.)
     strip.blend_type = "COMBINE"
     # Blender gives a track's first strip HOLD extrapolation, which would pin speech poses outside the line.
     strip.extrapolation = "NOTHING"
@@ -99,7 +101,7 @@ def assign_active_action(anim_data: bpy.types.AnimData, action: bpy.types.Action
 
 
 def remove_nla_strips(
-    key: bpy.types.Key,
+    key: bpy.types.ID,
     predicate_or_prefix: str | Callable[[bpy.types.NlaStrip], bool],
     drop_empty_tracks: bool = True,
     remove_actions: bool = False,

@@ -1,0 +1,305 @@
+"""Head and eye bones (issue 13): a face under an armature nods its head bone and turns its eye bones from the
+speech, in a strip of the line's own on the armature, beside the animator's own animation (bpy 4.5 and 5.2)."""
+
+import math
+
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+import numpy as np  # noqa: E402
+from mathutils import Euler, Vector  # noqa: E402
+
+from expressive_speech.core import load_rig  # noqa: E402
+from expressive_speech.operators import blender_api as api  # noqa: E402
+from expressive_speech.operators import bones, cli, live, manage, speaking  # noqa: E402
+from expressive_speech.props import rig_table  # noqa: E402
+
+LINE = "Did you see the photographer on the mountain? <angry>I remembered the elephant."
+FACEGEN = ("aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i", "K", "N", "oh", "ooh,Q", "R",
+           "th", "W", "Anger", "Surprise", "SmileClosed")
+
+
+def _armature(name="Avatar", head="Head", eyes=("LeftEye", "RightEye")):
+    """A Ready Player Me-like armature: Hips → Spine → Neck → Head, eye bones in front of the head."""
+    arm = bpy.data.objects.new(name, bpy.data.armatures.new(name))
+    bpy.context.scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = arm.data.edit_bones
+    chain = [("Hips", (0, 0, 1.0), (0, 0, 1.1)), ("Spine", (0, 0, 1.1), (0, 0, 1.45)),
+             ("Neck", (0, 0, 1.45), (0, 0, 1.55)), (head, (0, 0, 1.55), (0, 0, 1.75))]
+    parent = None
+    for bone, a, b in chain:
+        e = eb.new(bone)
+        e.head, e.tail, e.parent = a, b, parent
+        parent = e
+    for bone, x in zip(eyes, (0.03, -0.03)):  # the character's left is +X (it faces -Y)
+        e = eb.new(bone)
+        e.head, e.tail, e.parent = (x, -0.08, 1.65), (x, -0.1, 1.65), parent
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return arm
+
+
+def _face(arm=None, keys=FACEGEN, name="Face"):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [], [(0, 1, 2, 3)])
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.shape_key_add(name="Basis")
+    for k in keys:
+        api.add_shape_key(obj, k)
+    obj.parent = arm
+    for o in bpy.context.scene.objects:
+        o.select_set(False)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def _animators_own(arm):
+    """The animator's body animation: an active action on the hips, a 'Walk' strip turning the head 10°."""
+    ad = arm.animation_data_create()
+    for bone in arm.pose.bones:
+        bone.rotation_mode = "QUATERNION"
+    hb = arm.pose.bones["Head"]
+    hb.rotation_quaternion = Euler((0, math.radians(10), 0)).to_quaternion()  # about the bone: up
+    hb.keyframe_insert("rotation_quaternion", frame=1)
+    hb.keyframe_insert("rotation_quaternion", frame=200)
+    walk = ad.action
+    walk.name = "Walk"
+    track = ad.nla_tracks.new()
+    track.name = "Body"
+    strip = track.strips.new("Walk", 1, walk)
+    slot = api.action_slot(walk, "OBJECT")
+    if slot is not None:  # 4.4+: a strip plays one slot of its action
+        strip.action_slot = slot
+    ad.action = None
+    hips = arm.pose.bones["Hips"]
+    hips.location = (0, 0, 0.1)
+    hips.keyframe_insert("location", frame=1)
+    hips.location = (0, 0, 0)
+    hips.keyframe_insert("location", frame=40)
+    ad.action.name = "Idle"
+    hb.rotation_quaternion = (1, 0, 0, 0)
+    return ad
+
+
+def _nla_state(arm):
+    ad = arm.animation_data
+    return {"active": ad.action.name if ad.action else None,
+            "tracks": [(t.name, [(s.name, s.action.name, s.frame_start, s.frame_end, s.blend_type) for s in t.strips])
+                       for t in ad.nla_tracks if not any(s.action and s.action.get(bones.PROP_BONES) for s in t.strips)],
+            "keys": {a.name: _keys(a) for a in (bpy.data.actions["Walk"], bpy.data.actions["Idle"])}}
+
+
+def _keys(action):
+    out = {}
+    for bag in api._all_fcurve_collections(action):
+        for fc in bag:
+            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+            fc.keyframe_points.foreach_get("co", co)
+            out[(fc.data_path, fc.array_index)] = co.tolist()
+    return out
+
+
+def _speak(face, text=LINE, start=1):
+    props = bpy.context.scene.expressive_speech
+    settings = speaking.core_settings(props, {"rig": "AUTO"}, face)
+    return speaking.speak_on(bpy.context.scene, face, text, settings, speaking.SpeakOptions(start_frame=start),
+                             rig=rig_table.rig_for(face))
+
+
+def _ours(arm):
+    return [(s, s.action) for t in (arm.animation_data.nla_tracks if arm.animation_data else ()) for s in t.strips
+            if s.action is not None and s.action.get(bones.PROP_BONES)]
+
+
+def _turn(arm, bone, frames, axis=(0, -1, 0)):
+    """The bone's pose rotation (against its rest) applied to ``axis`` (the face's forward), per frame."""
+    scene = bpy.context.scene
+    out = []
+    for f in frames:
+        scene.frame_set(int(f))
+        pb = arm.evaluated_get(bpy.context.evaluated_depsgraph_get()).pose.bones[bone]
+        rot = pb.matrix.to_3x3() @ pb.bone.matrix_local.to_3x3().inverted()
+        out.append(tuple(rot @ Vector(axis)))
+    return np.array(out)
+
+
+@pytest.fixture
+def scene(addon):
+    addon.expressive_speech.use_blinks = False
+    return addon
+
+
+def test_head_nods_in_a_strip_of_its_own_beside_the_animators_animation(scene):
+    arm = _armature()
+    ad = _animators_own(arm)
+    before = _nla_state(arm)
+    face = _face(arm)
+    result = _speak(face)
+    (strip, action), = _ours(arm)
+    assert result.armature == arm.name and arm.name in result.summary(face.name)
+    assert strip.blend_type == "COMBINE" and strip.extrapolation == "NOTHING"
+    assert strip.frame_start == pytest.approx(1.0)
+    assert action.get(bones.PROP_BONES) == face.name
+    assert action[speaking.PROP_TEXT] == result.action[speaking.PROP_TEXT]
+    paths = {fc.data_path for bag in api._all_fcurve_collections(action) for fc in bag}
+    assert 'pose.bones["Head"].rotation_quaternion' in paths
+    assert _nla_state(arm) == before  # the animator's action, strips and keys untouched
+    # the head looks down at the nods, on top of the walk's 10° turn (the strip combines, not replaces)
+    frames = np.arange(strip.frame_start, strip.frame_end, 2)
+    fwd = _turn(arm, "Head", frames)
+    assert fwd[:, 2].min() < -math.sin(math.radians(1.0))
+    assert np.ptp(fwd[:, 2]) > math.sin(math.radians(1.0))
+    walk_x = math.sin(math.radians(10))
+    assert np.allclose(_turn(arm, "Head", [strip.frame_end + 20])[0], (walk_x, -math.cos(math.radians(10)), 0),
+                       atol=1e-4)  # after the line: the walk alone
+    assert np.abs(fwd[:, 0] - walk_x).max() < 0.05  # the walk's yaw kept during the line
+    assert ad.action.name == "Idle"
+
+
+def test_eye_bones_follow_the_gaze_when_the_face_has_no_eyelook_keys(scene):
+    arm = _armature()
+    face = _face(arm)  # FaceGen names: no eyeLook keys
+    _speak(face)
+    (_strip, action), = _ours(arm)
+    paths = {fc.data_path for bag in api._all_fcurve_collections(action) for fc in bag}
+    assert {'pose.bones["LeftEye"].rotation_quaternion', 'pose.bones["RightEye"].rotation_quaternion'} <= paths
+    frames = np.arange(1, _strip.frame_end, 1)
+    look = _turn(arm, "LeftEye", frames)  # where the eye looks (at rest: forward, -Y)
+    assert np.abs(look[:, [0, 2]]).max() > math.sin(math.radians(1.0))
+    np.testing.assert_allclose(look, _turn(arm, "RightEye", frames), atol=1e-5)
+
+
+def test_eye_bones_stay_when_the_face_has_eyelook_keys(scene):
+    arm = _armature()
+    face = _face(arm, load_rig("arkit").wanted())
+    _speak(face)
+    (_strip, action), = _ours(arm)
+    paths = {fc.data_path for bag in api._all_fcurve_collections(action) for fc in bag}
+    assert paths == {'pose.bones["Head"].rotation_quaternion'}
+
+
+def test_euler_bones_get_euler_curves(scene):
+    arm = _armature()
+    arm.pose.bones["Head"].rotation_mode = "YXZ"
+    _speak(_face(arm))
+    (_strip, action), = _ours(arm)
+    paths = {fc.data_path for bag in api._all_fcurve_collections(action) for fc in bag}
+    assert 'pose.bones["Head"].rotation_euler' in paths
+    assert 'pose.bones["Head"].rotation_quaternion' not in paths
+    fwd = _turn(arm, "Head", np.arange(1, _strip.frame_end, 2))
+    assert fwd[:, 2].min() < -math.sin(math.radians(1.0))
+
+
+def test_respeak_replaces_clear_removes_only_ours(scene):
+    arm = _armature()
+    _animators_own(arm)
+    before = _nla_state(arm)
+    face = _face(arm)
+    _speak(face, start=1)
+    _speak(face, "And once more, louder?", start=1)  # the same frame: replaces the line
+    assert len(_ours(arm)) == 1
+    assert _ours(arm)[0][1][speaking.PROP_TEXT] == "And once more, louder?"
+    _speak(face, "A second line.", start=200)
+    assert len(_ours(arm)) == 2
+    names = [a.name for _s, a in _ours(arm)]
+    manage.clear_lines(scene, face)
+    assert _ours(arm) == []
+    assert not [n for n in names if n in bpy.data.actions]
+    assert _nla_state(arm) == before
+
+
+def test_deleting_the_line_strip_drops_its_head_strip(scene):
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    _speak(face, "Another line.", start=150)
+    key = face.data.shape_keys
+    first = next(s for t in key.animation_data.nla_tracks for s in t.strips if s.frame_start < 100)
+    api.remove_nla_strips(key, lambda s: s == first)
+    live.reapply(bpy.context)
+    assert [a[speaking.PROP_TEXT] for _s, a in _ours(arm)] == ["Another line."]
+
+
+def test_bake_keeps_the_head_strip_playing(scene):
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    frames = np.arange(1, strip.frame_end, 3)
+    before = _turn(arm, "Head", frames)
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    assert not strip.mute
+    np.testing.assert_allclose(_turn(arm, "Head", frames), before, atol=1e-5)
+    _speak(face, "After the bake.", start=1)  # unbakes; the new line's head strip replaces the old
+    assert [a[speaking.PROP_TEXT] for _s, a in _ours(arm)] == ["After the bake."]
+
+
+def test_save_and_reopen_keeps_the_head_strip(scene, tmp_path):
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    frames = np.arange(1, strip.frame_end, 3)
+    before = _turn(arm, "Head", frames)
+    path = str(tmp_path / "avatar.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    arm = bpy.data.objects["Avatar"]
+    assert len(_ours(arm)) == 1
+    np.testing.assert_allclose(_turn(arm, "Head", frames), before, atol=1e-5)
+    manage.clear_lines(bpy.context.scene, bpy.data.objects["Face"])
+    assert _ours(arm) == []
+
+
+def test_a_face_without_armature_still_speaks(scene):
+    face = _face(None)
+    result = _speak(face)
+    assert result.armature == "" and result.key_count > 0
+    assert not [a for a in bpy.data.actions if a.get(bones.PROP_BONES)]
+
+
+def test_bone_names_by_list_and_override(scene):
+    arm = _armature("Mixamo", head="mixamorig1:Head", eyes=("mixamorig1:LeftEye", "mixamorig1:RightEye"))
+    assert bones.rig_bones(arm) == ("mixamorig1:Head", ("mixamorig1:LeftEye", "mixamorig1:RightEye"))
+    arm.speech_head_bone = "Neck"
+    arm.speech_eye_bones = "-"
+    assert bones.rig_bones(arm) == ("Neck", ())
+
+
+def test_live_gesture_strength_and_rules_rows_rewrite_the_head(scene):
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    frames = np.arange(1, strip.frame_end, 1)
+    nod = -_turn(arm, "Head", frames)[:, 2].min()
+    scene.expressive_speech.gesture_strength = 0.5  # live: the lines are re-animated
+    (strip, _a), = _ours(arm)
+    assert -_turn(arm, "Head", frames)[:, 2].min() == pytest.approx(nod / 2, rel=0.15)
+    scene.expressive_speech.use_gestures = False
+    assert _ours(arm) == []
+    scene.expressive_speech.use_gestures = True
+    assert len(_ours(arm)) == 1
+
+
+def test_armature_active_action_on_the_head_warns(scene):
+    arm = _armature()
+    hb = arm.pose.bones["Head"]
+    hb.keyframe_insert("rotation_quaternion", frame=1)  # an active action keying the head (REPLACE)
+    result = _speak(_face(arm))
+    assert any("push it down" in w for w in result.warnings)
+    assert arm.animation_data.action is not None and not arm.animation_data.action.get(bones.PROP_BONES)
+
+
+def test_headless_speak_turns_the_head(scene, capsys, tmp_path):
+    arm = _armature()
+    _face(arm)
+    src, out = str(tmp_path / "in.blend"), str(tmp_path / "out.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=src)
+    assert cli.run(["--text", LINE, "--object", "Face", "--output", out]) == 0, capsys.readouterr()
+    bpy.ops.wm.open_mainfile(filepath=out)
+    assert len(_ours(bpy.data.objects["Avatar"])) == 1
