@@ -65,8 +65,8 @@ class GestureRules:
         return self.emotions.get(name, EmotionGesture()).at(weight)
 
 
-# table → {file key: (attribute, lo, hi)}
-_FIELDS = {
+# table → {file key: (attribute, lo, hi)} (also the sidebar's rows, core/rulesets.py)
+FIELDS = {
     "accent": {"raise": ("accent_raise", 0, 1), "secondary": ("secondary", 0, 1), "attack": ("attack", 0.01, 2),
                "release": ("release", 0.01, 2), "min_gap": ("accent_gap", 0, 5), "nod": ("nod", -20, 20)},
     "question": {"raise": ("question_raise", 0, 1), "hold": ("question_hold", 0, 5)},
@@ -80,16 +80,16 @@ _FIELDS = {
              "max_amplitude": ("gaze_max", 0, 1), "min_hold": ("gaze_hold_min", 0.05, 10),
              "max_hold": ("gaze_hold_max", 0.05, 10), "degrees": ("gaze_degrees", 0, 90)},
 }
-_EMOTION_FIELDS = {"raise": ("lift", 0, 3), "lower": ("lower", 0, 1), "speed": ("speed", 0.2, 5),
+EMOTION_FIELDS = {"raise": ("lift", 0, 3), "lower": ("lower", 0, 1), "speed": ("speed", 0.2, 5),
                    "motion": ("motion", 0, 3), "blink_rate": ("blink_rate", 0.1, 5)}
 
 
 def gestures_from_data(data: dict, file: str) -> GestureRules:
     """Validate a parsed gestures file; a bad table, field, emotion or value is a RuleError naming it."""
     top = Checker(file)
-    top.only(data, set(_FIELDS) | {"emotions"})
+    top.only(data, set(FIELDS) | {"emotions"})
     values: dict = {}
-    for name, fields in _FIELDS.items():
+    for name, fields in FIELDS.items():
         check = Checker(file, name)
         table = check.table(top.get(data, name, dict, {}), name)
         check.only(table, set(fields))
@@ -103,9 +103,9 @@ def gestures_from_data(data: dict, file: str) -> GestureRules:
         if name not in EMOTIONS:
             raise Checker(file, "emotions").error(f"unknown emotion; expected one of {', '.join(EMOTIONS)}", name)
         row = check.table(row)
-        check.only(row, set(_EMOTION_FIELDS))
+        check.only(row, set(EMOTION_FIELDS))
         emotions[name] = EmotionGesture(**{attr: check.number(row, key, lo, hi)
-                                           for key, (attr, lo, hi) in _EMOTION_FIELDS.items() if key in row})
+                                           for key, (attr, lo, hi) in EMOTION_FIELDS.items() if key in row})
     rules = GestureRules(**values, emotions=emotions, file=file)
     for table_name, lo, hi, lo_key in (("blink", rules.blink_min, rules.blink_max, "min_interval"),
                                        ("gaze", rules.gaze_min, rules.gaze_max, "min_amplitude"),

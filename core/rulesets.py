@@ -15,7 +15,11 @@ import numpy as np
 from .coarticulation import RULE_FIELDS, RuleSet, parse_rule, rules_from_data
 from .errors import RuleError
 from .expressions import EXPRESSION_SHAPES, ExpressionRules, expressions_from_data
+from .gesture_rules import EMOTION_FIELDS, FIELDS, GestureRules, gestures_from_data
 from .phonemes import PhoneSet
+from .prosody import KEYS as PROSODY_KEYS
+from .prosody import LIMITS as PROSODY_LIMITS
+from .prosody import ProsodyRules, prosody_from_data
 from .rulefile import Checker, read_toml
 from .visemes import MOUTH_SHAPES, VisemeMap, parse_recipe, visemes_from_data
 
@@ -206,6 +210,53 @@ def expressions_from_rows(emotions: list[dict], constraints: list[dict], phonese
     good_e = [r for r in emotions if not check_emotion(r, phoneset)]
     good_c = [r for r in constraints if not check_constraint(r, phoneset)]
     return expressions_from_data(_expression_data(good_e, good_c), phoneset, "sidebar")
+
+
+# --- prosody and gesture rows ---------------------------------------------------------------------
+
+def prosody_rows(rules: ProsodyRules) -> list[dict[str, Any]]:
+    """One row per emotion: its pitch, range, rate, volume and rise in percent (rules/prosody.toml)."""
+    return [{"emotion": name, **dict(zip(PROSODY_KEYS, (*voice.prosody.values(), voice.rise)))}
+            for name, voice in rules.emotions.items()]
+
+
+def prosody_from_rows(rows: list[dict[str, Any]], lead_in: float) -> ProsodyRules:
+    """Rows → ProsodyRules (a RuleError names the row and key, as for the file)."""
+    return prosody_from_data({"ramp": {"lead_in": lead_in},
+                              "emotions": {r["emotion"]: {k: r[k] for k in PROSODY_KEYS} for r in rows}}, "sidebar")
+
+
+def gesture_rows(rules: GestureRules) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The gestures table as rows: ``{"name": "accent.raise", "value", "min", "max"}`` per setting and one row of
+    ``raise lower speed motion blink_rate`` per emotion (emotions the file leaves out: neutral values)."""
+    from .gesture_rules import EmotionGesture
+    from .script import EMOTIONS
+
+    values = [{"name": f"{table}.{key}", "value": float(getattr(rules, attr)), "min": lo, "max": hi}
+              for table, fields in FIELDS.items() for key, (attr, lo, hi) in fields.items()]
+    emotions = [{"emotion": e, **{key: float(getattr(rules.emotions.get(e, EmotionGesture()), attr))
+                                  for key, (attr, _lo, _hi) in EMOTION_FIELDS.items()}}
+                for e in EMOTIONS if e != "neutral"]
+    return values, emotions
+
+
+def check_gesture_value(name: str, value: float) -> str:
+    """'' when ``value`` is in range for the gestures setting ``name`` ("accent.raise"), else the problem."""
+    table, _, key = name.partition(".")
+    spec = FIELDS.get(table, {}).get(key)
+    if spec is None:
+        return f"unknown gestures setting {name!r}"
+    _attr, lo, hi = spec
+    return "" if lo <= value <= hi else f"{name}: {value:g} is outside {lo:g}…{hi:g}"
+
+
+def gestures_from_rows(values: list[dict[str, Any]], emotions: list[dict[str, Any]]) -> GestureRules:
+    """Rows → GestureRules; a value out of range (or a minimum above its maximum) is a RuleError naming it."""
+    data: dict[str, Any] = {"emotions": {r["emotion"]: {k: r[k] for k in EMOTION_FIELDS} for r in emotions}}
+    for row in values:
+        table, _, key = row["name"].partition(".")
+        data.setdefault(table, {})[key] = row["value"]
+    return gestures_from_data(data, "sidebar")
 
 
 # --- rule-set files -------------------------------------------------------------------------------

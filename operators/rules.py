@@ -95,6 +95,7 @@ class SPEECH_OT_rules_edit(bpy.types.Operator):
     def execute(self, context):
         tables = _tables(context)
         if tables.initialised and not self.reset:
+            rule_tables.add_new_tables(tables)  # tables from before the voice and gesture rows
             return {"FINISHED"}
         rule_tables.reset(tables)
         n = live.reapply(context, "reset") if tables.live else 0

@@ -1,4 +1,4 @@
-"""View3D ▸ Sidebar ▸ Speech ▸ Rules: the coarticulation, viseme and expression tables, live."""
+"""View3D ▸ Sidebar ▸ Speech ▸ Rules: the coarticulation, viseme, expression, voice and gesture tables, live."""
 
 import bpy
 
@@ -53,6 +53,35 @@ class SPEECH_UL_visemes(_NamedTextList, bpy.types.UIList):
 
 class SPEECH_UL_emotions(_NamedTextList, bpy.types.UIList):
     field, factor = "shapes", 0.3
+
+
+class SPEECH_UL_prosody(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.alert = bool(item.error)
+        split = row.split(factor=0.28)
+        split.label(text=item.name)
+        nums = split.row(align=True)
+        for name in ("pitch", "range", "rate", "volume"):
+            nums.prop(item, name, text="", emboss=False)
+
+
+class SPEECH_UL_gestures(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.alert = bool(item.error)
+        split = row.split(factor=0.6)
+        split.label(text=item.name.replace(".", " · ").replace("_", " "), icon="ERROR" if item.error else "NONE")
+        split.prop(item, "value", text="", emboss=False)
+
+
+class SPEECH_UL_gesture_emotions(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property, index=0, flt_flag=0):
+        split = layout.split(factor=0.28)
+        split.label(text=item.name)
+        nums = split.row(align=True)
+        for name in ("lift", "lower", "speed", "motion", "blink_rate"):
+            nums.prop(item, name, text="", emboss=False)
 
 
 class SPEECH_UL_constraints(bpy.types.UIList):
@@ -160,5 +189,74 @@ class SPEECH_PT_rules_expressions(_RuleTablePanel, bpy.types.Panel):
         layout.operator("speech.make_half_shapes", icon="MOD_MASK")
 
 
-classes = (SPEECH_UL_rules, SPEECH_UL_visemes, SPEECH_UL_emotions, SPEECH_UL_constraints, SPEECH_PT_rules,
-           SPEECH_PT_rules_coarticulation, SPEECH_PT_rules_visemes, SPEECH_PT_rules_expressions)
+class _NewTablePanel(_SpeechPanel):
+    """The voice and gesture tables (a scene whose tables predate them offers to add them)."""
+
+    bl_parent_id = "SPEECH_PT_rules"
+    bl_options = {"DEFAULT_CLOSED"}
+    table = ""
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene.expressive_speech_rules.initialised
+
+    def draw(self, context):
+        tables = context.scene.expressive_speech_rules
+        if not len(getattr(tables, self.table)):
+            self.layout.operator("speech.rules_edit", text="Add This Table", icon="ADD")
+            return
+        self.draw_table(context, self.layout, tables)
+
+
+class SPEECH_PT_rules_prosody(_NewTablePanel, bpy.types.Panel):
+    bl_label = "Voice per Emotion"
+    table = "prosody"
+
+    def draw_table(self, context, layout, tables):
+        layout.prop(context.scene.expressive_speech, "use_prosody")
+        layout.label(text="Applies on the next Speak (stored lines keep their voice)", icon="INFO")
+        split = layout.split(factor=0.28)
+        split.label(text="%")
+        heads = split.row(align=True)
+        for name in ("Pitch", "Range", "Rate", "Volume"):
+            heads.label(text=name)
+        layout.template_list("SPEECH_UL_prosody", "", tables, "prosody", tables, "prosody_index", rows=4)
+        if 0 <= tables.prosody_index < len(tables.prosody):
+            item = tables.prosody[tables.prosody_index]
+            col = layout.column()
+            col.use_property_split = True
+            for name in ("pitch", "range", "rate", "volume", "rise"):
+                col.prop(item, name)
+            _problem(layout, item)
+        layout.use_property_split = True
+        layout.prop(tables, "prosody_lead_in")
+
+
+class SPEECH_PT_rules_gestures(_NewTablePanel, bpy.types.Panel):
+    bl_label = "Brows, Head and Eyes"
+    table = "gestures"
+
+    def draw_table(self, context, layout, tables):
+        props = context.scene.expressive_speech
+        row = layout.row(align=True)
+        row.prop(props, "use_gestures", toggle=True)
+        row.prop(props, "use_blinks", toggle=True)
+        layout.prop(props, "gesture_strength")
+        layout.label(text="rules/gestures.toml (head in degrees, times in s)")
+        layout.template_list("SPEECH_UL_gestures", "", tables, "gestures", tables, "gestures_index", rows=6)
+        if 0 <= tables.gestures_index < len(tables.gestures):
+            _problem(layout, tables.gestures[tables.gestures_index])
+        layout.label(text="Per emotion: raise, lower, speed, motion, blinks")
+        layout.template_list("SPEECH_UL_gesture_emotions", "", tables, "gesture_emotions", tables,
+                             "gesture_emotions_index", rows=4)
+        if 0 <= tables.gesture_emotions_index < len(tables.gesture_emotions):
+            item = tables.gesture_emotions[tables.gesture_emotions_index]
+            col = layout.column()
+            col.use_property_split = True
+            for name in ("lift", "lower", "speed", "motion", "blink_rate"):
+                col.prop(item, name)
+
+
+classes = (SPEECH_UL_rules, SPEECH_UL_visemes, SPEECH_UL_emotions, SPEECH_UL_constraints, SPEECH_UL_prosody,
+           SPEECH_UL_gestures, SPEECH_UL_gesture_emotions, SPEECH_PT_rules, SPEECH_PT_rules_coarticulation,
+           SPEECH_PT_rules_visemes, SPEECH_PT_rules_expressions, SPEECH_PT_rules_prosody, SPEECH_PT_rules_gestures)

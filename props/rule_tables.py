@@ -74,6 +74,47 @@ class SpeechConstraintRow(bpy.types.PropertyGroup):
     error: bpy.props.StringProperty(name="Problem")
 
 
+def _prosody_changed(self, context):
+    """A voice row changed: checked, not re-animated (the stored speech keeps its voice); the next Speak uses it."""
+    if hasattr(self, "error"):
+        error = _prosody_error(self)
+        if self.error != error:
+            self.error = error
+
+
+_PCT = {"min": -100.0, "max": 100.0, "subtype": "NONE", "update": _prosody_changed}
+
+
+class SpeechProsodyRow(bpy.types.PropertyGroup):
+    # name = the emotion; percent against the voice's own (core/prosody.py LIMITS bound them again)
+    pitch: bpy.props.FloatProperty(name="Pitch", description="Pitch level change, %", **_PCT)
+    range: bpy.props.FloatProperty(name="Range", description="Pitch range change, %", **_PCT)
+    rate: bpy.props.FloatProperty(name="Rate", description="Speaking rate change, % (+ = faster)", **_PCT)
+    volume: bpy.props.FloatProperty(name="Volume", description="Loudness change, %", **_PCT)
+    rise: bpy.props.FloatProperty(name="Rise", description="Pitch added to the last word of a run of the emotion, %",
+                                  **_PCT)
+    error: bpy.props.StringProperty(name="Problem")
+
+
+class SpeechGestureValue(bpy.types.PropertyGroup):
+    # name = "table.key" of rules/gestures.toml
+    value: bpy.props.FloatProperty(name="Value", update=_changed, precision=3)
+    error: bpy.props.StringProperty(name="Problem")
+
+
+class SpeechGestureEmotion(bpy.types.PropertyGroup):
+    # name = the emotion; file key `raise` is `lift` here (raise is a Python keyword)
+    lift: bpy.props.FloatProperty(name="Raise", min=0.0, max=3.0, update=_changed,
+                                  description="Accent brow raise ×")
+    lower: bpy.props.FloatProperty(name="Lower", min=0.0, max=1.0, update=_changed, description="browDown per accent")
+    speed: bpy.props.FloatProperty(name="Speed", min=0.2, max=5.0, default=1.0, update=_changed,
+                                   description="Attack and release this many times faster")
+    motion: bpy.props.FloatProperty(name="Motion", min=0.0, max=3.0, default=1.0, update=_changed,
+                                    description="Every brow, gaze and head movement ×")
+    blink_rate: bpy.props.FloatProperty(name="Blink Rate", min=0.1, max=5.0, default=1.0, update=_changed,
+                                        description="Blinks this many times as often")
+
+
 class SpeechRuleTables(bpy.types.PropertyGroup):
     initialised: bpy.props.BoolProperty(default=False)
     live: bpy.props.BoolProperty(name="Live", default=True,
@@ -86,6 +127,14 @@ class SpeechRuleTables(bpy.types.PropertyGroup):
     emotions_index: bpy.props.IntProperty()
     constraints: bpy.props.CollectionProperty(type=SpeechConstraintRow)
     constraints_index: bpy.props.IntProperty()
+    prosody: bpy.props.CollectionProperty(type=SpeechProsodyRow)
+    prosody_index: bpy.props.IntProperty()
+    prosody_lead_in: bpy.props.FloatProperty(name="Lead-in", min=0.0, max=1.0, default=0.25, update=_prosody_changed,
+                                             description="s over which the voice ramps into a new emotion")
+    gestures: bpy.props.CollectionProperty(type=SpeechGestureValue)
+    gestures_index: bpy.props.IntProperty()
+    gesture_emotions: bpy.props.CollectionProperty(type=SpeechGestureEmotion)
+    gesture_emotions_index: bpy.props.IntProperty()
     preset_name: bpy.props.StringProperty(name="Preset Name", default="my rules",
                                           description="Name of the user preset to save")
 
@@ -111,6 +160,24 @@ def emotion_rows(tables):
 
 def constraint_rows(tables):
     return _rows(tables.constraints, ("name", "emotion", "phones", "shapes"))
+
+
+PROSODY_FIELDS = ("pitch", "range", "rate", "volume", "rise")
+GESTURE_EMOTION_FIELDS = {"raise": "lift", "lower": "lower", "speed": "speed", "motion": "motion",
+                          "blink_rate": "blink_rate"}
+
+
+def prosody_rows(tables):
+    return [{"emotion": r.name, **{f: getattr(r, f) for f in PROSODY_FIELDS}} for r in tables.prosody]
+
+
+def gesture_value_rows(tables):
+    return [{"name": r.name, "value": r.value} for r in tables.gestures]
+
+
+def gesture_emotion_rows(tables):
+    return [{"emotion": r.name, **{k: getattr(r, a) for k, a in GESTURE_EMOTION_FIELDS.items()}}
+            for r in tables.gesture_emotions]
 
 
 DUPLICATE = "name: another rule has this name"
@@ -149,9 +216,37 @@ def validate(tables, edited=None) -> None:
                                      "shapes": row.shapes}, phoneset)
         if row.error != error:
             row.error = error
+    _validate_gestures(tables)
+    for row in tables.prosody:
+        error = _prosody_error(row)
+        if row.error != error:
+            row.error = error
 
 
-def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
+def _prosody_error(row) -> str:
+    try:
+        core.rulesets.prosody_from_rows([{"emotion": row.name, **{f: getattr(row, f) for f in PROSODY_FIELDS}}], 0.25)
+    except core.RuleError as exc:
+        return str(exc)
+    return ""
+
+
+def _validate_gestures(tables) -> None:
+    """Each value in its range; then the table as a whole (a minimum above its maximum marks the row named)."""
+    rs = core.rulesets
+    errors = {row.name: rs.check_gesture_value(row.name, row.value) for row in tables.gestures}
+    if not any(errors.values()) and len(tables.gestures):
+        try:
+            rs.gestures_from_rows(gesture_value_rows(tables), gesture_emotion_rows(tables))
+        except core.RuleError as exc:  # e.g. gaze.min_amplitude above gaze.max_amplitude: the row it names
+            name = f"{exc.rule}.{exc.key}"
+            errors[name if name in errors else tables.gestures[0].name] = exc.reason
+    for row in tables.gestures:
+        if row.error != errors[row.name]:
+            row.error = errors[row.name]
+
+
+def fill(tables, coarticulation=None, visemes=None, expressions=None, prosody=None, gestures=None) -> None:
     """Replace tables with the given core rule objects (None leaves that table alone)."""
     global _applying
     rs = core.rulesets
@@ -180,17 +275,45 @@ def fill(tables, coarticulation=None, visemes=None, expressions=None) -> None:
                 item = tables.constraints.add()
                 item.name, item.emotion, item.phones, item.shapes = (row["name"], row["emotion"], row["phones"],
                                                                      row["shapes"])
+        if prosody is not None:
+            tables.prosody.clear()
+            for row in rs.prosody_rows(prosody):
+                item = tables.prosody.add()
+                item.name = row["emotion"]
+                for f in PROSODY_FIELDS:
+                    setattr(item, f, row[f])
+            tables.prosody_lead_in = prosody.lead_in
+        if gestures is not None:
+            values, emotions = rs.gesture_rows(gestures)
+            tables.gestures.clear()
+            for row in values:
+                item = tables.gestures.add()
+                item.name, item.value = row["name"], row["value"]
+            tables.gesture_emotions.clear()
+            for row in emotions:
+                item = tables.gesture_emotions.add()
+                item.name = row["emotion"]
+                for k, a in GESTURE_EMOTION_FIELDS.items():
+                    setattr(item, a, row[k])
         tables.initialised = True
         validate(tables)
     finally:
         _applying = False
 
 
+def add_new_tables(tables) -> None:
+    """A scene whose tables predate the voice and gesture tables gets them (the shipped ones)."""
+    book = core.default_rules()
+    fill(tables, prosody=(book.prosody or core.load_prosody()) if not len(tables.prosody) else None,
+         gestures=(book.gestures or core.load_gestures()) if not len(tables.gestures) else None)
+
+
 def reset(tables) -> None:
     """The shipped tables (rules/*.toml)."""
     rs = core.rulesets
     book = core.default_rules()
-    fill(tables, book.coarticulation, rs.viseme_rows(book.visemes), book.expressions)
+    fill(tables, book.coarticulation, rs.viseme_rows(book.visemes), book.expressions,
+         book.prosody or core.load_prosody(), book.gestures or core.load_gestures())
 
 
 def rulebook(scene):
@@ -204,10 +327,31 @@ def rulebook(scene):
     rules = [r for r, row in zip(rule_rows(tables), tables.rules) if row.error != DUPLICATE]  # the marked twin
     return core.RuleBook(ps, rs.visemes_from_rows(viseme_rows(tables), ps, book.visemes),
                     rs.rules_from_rows(rules, ps),
-                    rs.expressions_from_rows(emotion_rows(tables), constraint_rows(tables), ps))
+                    rs.expressions_from_rows(emotion_rows(tables), constraint_rows(tables), ps),
+                    _prosody(tables, book), _gestures(tables, book))
 
 
-classes = (SpeechRuleRow, SpeechVisemeRow, SpeechEmotionRow, SpeechConstraintRow, SpeechRuleTables)
+def _prosody(tables, book):
+    """The voice rows (a file saved before they existed has none: the shipped table)."""
+    rows = [r for r, item in zip(prosody_rows(tables), tables.prosody) if not item.error]
+    return core.rulesets.prosody_from_rows(rows, tables.prosody_lead_in) if rows else book.prosody
+
+
+def _gestures(tables, book):
+    """The gesture rows; a red row keeps the shipped value."""
+    if not len(tables.gestures):
+        return book.gestures
+    shipped = {r["name"]: r["value"] for r in core.rulesets.gesture_rows(book.gestures or core.load_gestures())[0]}
+    values = [{"name": r.name, "value": shipped.get(r.name, r.value) if r.error else r.value} for r in tables.gestures
+              if r.name in shipped]
+    try:
+        return core.rulesets.gestures_from_rows(values, gesture_emotion_rows(tables))
+    except core.RuleError:
+        return book.gestures
+
+
+classes = (SpeechRuleRow, SpeechVisemeRow, SpeechEmotionRow, SpeechConstraintRow, SpeechProsodyRow,
+           SpeechGestureValue, SpeechGestureEmotion, SpeechRuleTables)
 
 
 def register() -> None:

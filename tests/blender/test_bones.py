@@ -303,3 +303,16 @@ def test_headless_speak_turns_the_head(scene, capsys, tmp_path):
     assert cli.run(["--text", LINE, "--object", "Face", "--output", out]) == 0, capsys.readouterr()
     bpy.ops.wm.open_mainfile(filepath=out)
     assert len(_ours(bpy.data.objects["Avatar"])) == 1
+
+
+def test_the_rules_panels_nod_row_turns_the_head_live(scene):
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    frames = np.arange(1, strip.frame_end, 1)
+    nod = -_turn(arm, "Head", frames)[:, 2].min()
+    bpy.ops.speech.rules_edit()
+    row = next(r for r in scene.expressive_speech_rules.gestures if r.name == "accent.nod")
+    row.value *= 3
+    assert -_turn(arm, "Head", frames)[:, 2].min() > 1.5 * nod

@@ -251,3 +251,73 @@ def test_blinks_toggle_keys_the_demo_heads_blink_keys_live(face):
     bpy.context.scene.expressive_speech.use_blinks = True
     closed = values(face, "BlinkLeft", frames)
     assert max(closed) == pytest.approx(1.0, abs=1e-3) and closed == values(face, "BlinkRight", frames)
+
+
+def gesture_row(name):
+    return next(r for r in bpy.context.scene.expressive_speech_rules.gestures if r.name == name)
+
+
+def test_voice_and_gesture_tables_start_from_the_shipped_rules(face):
+    from expressive_speech.core import load_gestures, load_prosody
+
+    bpy.ops.speech.rules_edit()
+    tables = bpy.context.scene.expressive_speech_rules
+    shipped = load_prosody().emotions
+    assert {r.name for r in tables.prosody} == set(shipped)
+    angry = next(r for r in tables.prosody if r.name == "angry")
+    assert (angry.pitch, angry.rate, angry.volume) == pytest.approx(
+        (shipped["angry"].prosody.pitch, shipped["angry"].prosody.rate, shipped["angry"].prosody.volume))
+    assert gesture_row("accent.nod").value == pytest.approx(load_gestures().nod)
+    assert {r.name for r in tables.gesture_emotions} >= {"angry", "sad", "surprised"}
+    assert not any(r.error for r in (*tables.prosody, *tables.gestures))
+
+
+def test_a_gesture_row_reanimates_live_without_speech(face, tts_calls):
+    text = "The quick brown fox jumps over the lazy dog, twice over. Then it sleeps, and it dreams."
+    bpy.ops.speech.speak(text=text, start_frame=1)
+    bpy.ops.speech.rules_edit()
+    calls = len(tts_calls)
+    frames = range(1, 200)
+    before = values(face, "BlinkLeft", frames)
+    assert max(before) > 0.9
+    gesture_row("blink.phrase_pause").value = 5.0  # no pause is this long: no blink at a phrase boundary
+    gesture_row("blink.max_interval").value = 60.0  # and none every few seconds
+    gesture_row("blink.min_interval").value = 59.0
+    fewer = values(face, "BlinkLeft", frames)
+    assert sum(fewer) < sum(before) - 1.0
+    assert len(tts_calls) == calls, "a gesture edit must not run the speech engine"
+    bpy.ops.speech.rules_edit(reset=True)
+    assert values(face, "BlinkLeft", frames) == before
+
+
+def test_a_bad_gesture_value_turns_red_and_keeps_the_shipped_one(face):
+    bpy.ops.speech.speak(text="The quick brown fox jumps over the lazy dog.", start_frame=1)
+    bpy.ops.speech.rules_edit()
+    frames = range(1, 80)
+    before = values(face, "BlinkLeft", frames)
+    row = gesture_row("gaze.chance")
+    row.value = 7.0  # a chance above 1
+    assert "outside" in row.error
+    low, high = gesture_row("gaze.min_amplitude"), gesture_row("gaze.max_amplitude")
+    row.value = 0.8
+    assert not row.error
+    low.value, high.value = 0.5, 0.2  # the minimum above the maximum: the minimum's row says so
+    assert low.error and "larger" in low.error
+    assert values(face, "BlinkLeft", frames) == before
+
+
+def test_a_voice_row_applies_on_the_next_speak(face, tts_calls):
+    bpy.ops.speech.speak(text="<neutral>One two three four five six.", start_frame=1)
+    bpy.ops.speech.rules_edit()
+    first = next(a for a in bpy.data.actions if "speech_utterance" in a)
+    keys = dict(first.items())["speech_utterance"]
+    calls = len(tts_calls)
+    neutral = next(r for r in bpy.context.scene.expressive_speech_rules.prosody if r.name == "neutral")
+    neutral.rate = 80.0  # much faster
+    assert len(tts_calls) == calls and first["speech_utterance"] == keys  # not re-spoken, not re-animated
+    from expressive_speech.core.utterance_io import loads
+
+    slow = loads(first["speech_utterance"]).duration
+    bpy.ops.speech.speak(text="<neutral>One two three four five six.", start_frame=1)
+    now = next(a for a in bpy.data.actions if "speech_utterance" in a)
+    assert loads(now["speech_utterance"]).duration < 0.8 * slow
