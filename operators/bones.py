@@ -15,10 +15,12 @@ import numpy as np
 
 from .. import core
 from . import blender_api as api
-from . import character, edits, lines
+from . import character, edits, lines, rest
 
 PROP_BONES = "speech_bones"        # on a bone action: the face that spoke the line
 PROP_BONES_START = "speech_bones_start"
+PROP_POSE = "speech_pose"          # on the armature: {"path|index": the user's value before our strips drove it}
+POSE_TRACK = "Expressive Speech (your pose)"
 # the head bone and the (left, right) eye bones, by name; the first found wins (after a "prefix:" the case is
 # ignored: mixamorig1:Head). The armature's Head Bone / Eye Bones fields (props) override these.
 HEAD_BONES = ("Head", "head", "DEF-head", "ORG-head", "mixamorig:Head", "J_Bip_C_Head", "CC_Base_Head",
@@ -160,7 +162,8 @@ def bone_actions(line_ids=None) -> list[tuple[bpy.types.Object, bpy.types.NlaStr
 
 
 def remove(line_ids, keep=()) -> None:
-    """Remove the bone strips (and actions, once unused) of these lines, except the actions in ``keep``."""
+    """Remove the bone strips (and actions, once unused) of these lines, except the actions in ``keep``; an
+    armature left without our strips gets the user's pose back."""
     ids = {i for i in line_ids if i}
     keep = {a.name_full for a in keep}
     doomed = [(o, a) for o, _s, a in bone_actions(ids) if a.name_full not in keep] if ids else []
@@ -169,6 +172,55 @@ def remove(line_ids, keep=()) -> None:
     for _o, action in doomed:
         if action.users == 0 and action.name_full in bpy.data.actions:
             bpy.data.actions.remove(action)
+    if not keep:
+        left = {o.name_full for o, _s, _a in bone_actions()}
+        for obj in {o.name_full: o for o, _a in doomed}.values():
+            if obj.name_full not in left:
+                _restore_pose(obj)
+
+
+def _default(path: str, index: int) -> float:
+    prop = bpy.types.PoseBone.bl_rna.properties[path.rsplit(".", 1)[-1]]
+    return float(prop.default_array[index])
+
+
+def _remember_pose(arm: bpy.types.Object, curves) -> None:
+    """Before a line turns bones nothing animates: record the user's (unkeyed) pose of them and hold it in a
+    constant strip, as rest.py does for shape-key sliders: NLA would evaluate them from the rest pose."""
+    animated = api.animated_paths(arm)
+    record = dict(arm.get(PROP_POSE, {}))
+    new = {f"{p}|{i}": float(arm.path_resolve(p)[i]) for p, i in curves
+           if (p, i) not in animated and f"{p}|{i}" not in record}
+    if not new:
+        return
+    record.update(new)
+    arm[PROP_POSE] = record
+    held = {(p, int(i)): (np.zeros(1), np.full(1, v)) for tag, v in record.items()
+            for p, i in [tag.rsplit("|", 1)] if abs(v - _default(p, int(i))) > 1e-6}
+    rest.drop_holds(arm)
+    if not held:
+        return
+    action = api.write_action(arm, lines.fit(f"Speech pose {arm.name}"), held, interpolation="CONSTANT",
+                              easing="AUTO").action
+    action[rest.PROP_HOLD] = True
+    action.use_fake_user = False
+    strip = api.place_nla_strip(arm, action, 0.0, POSE_TRACK, POSE_TRACK)
+    strip.extrapolation = "HOLD"  # the only strip of its track: held before and after
+
+
+def _restore_pose(arm: bpy.types.Object) -> None:
+    """The armature has no speech strips left: drop the pose hold and set the bones back as the user left them."""
+    rest.drop_holds(arm)
+    record = arm.get(PROP_POSE)
+    if record is None:
+        return
+    for tag, value in record.to_dict().items():
+        path, index = tag.rsplit("|", 1)
+        try:
+            arm.path_resolve(path)[int(index)] = value
+        except (ValueError, IndexError):  # the bone was renamed or removed since
+            pass
+    del arm[PROP_POSE]
 
 
 def sweep() -> None:
@@ -226,6 +278,7 @@ def write_line(face: bpy.types.Object, action: bpy.types.Action, performance, ke
     name = lines.fit(f"Speech {face.name} bones {played.name[len(lines.STRIP_PREFIX):]}")
     mine = next((a for o, _s, a in old if o == arm), None)
     remove({line_id}, keep=[mine] if mine is not None else ())
+    _remember_pose(arm, curves)
     if mine is not None and mine.name != name:
         mine.name = name
     result = api.write_action(arm, mine.name if mine is not None else name, curves, groups=groups)

@@ -40,8 +40,9 @@ def _hold_strips(key: bpy.types.Key):
     return [(t, s) for t in anim.nla_tracks for s in t.strips if s.action is not None and s.action.get(PROP_HOLD)]
 
 
-def _drop_holds(key: bpy.types.Key) -> None:
-    """Remove the slider-holding strips (their track when empty, their action when unused)."""
+def drop_holds(key: bpy.types.Key) -> None:
+    """Remove the holding strips of a Key (or of an armature: operators/bones.py), their track when empty, their
+    action when unused."""
     for track, strip in _hold_strips(key):
         old = strip.action
         track.strips.remove(strip)
@@ -52,7 +53,7 @@ def _drop_holds(key: bpy.types.Key) -> None:
 
 
 def _hold(key: bpy.types.Key, record: dict) -> None:
-    _drop_holds(key)
+    drop_holds(key)
     channels = {s: (np.zeros(1), np.full(1, v)) for s, v in record.items() if v != 0.0}
     name = f"Speech hold {key.name}"[:63]
     stale = bpy.data.actions.get(name)
@@ -69,7 +70,7 @@ def restore(key: bpy.types.Key | None) -> None:
     """The face has no lines left: drop the hold and set the sliders back to the user's values."""
     if key is None:
         return
-    _drop_holds(key)
+    drop_holds(key)
     record = key.get(PROP_REST)
     if record is None:
         return

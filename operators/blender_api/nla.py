@@ -137,23 +137,23 @@ def remove_nla_strips(
     return removed
 
 
-def animated_shape_keys(key: bpy.types.Key) -> list[str]:
-    """Shape-key names animated by the Key's active action or any unmuted NLA strip."""
-    anim_data = key.animation_data
+def animated_paths(owner: bpy.types.ID) -> set[tuple[str, int]]:
+    """(data path, index) of every F-curve of the ID's active action and of its unmuted NLA strips."""
+    anim_data = owner.animation_data
     if anim_data is None:
-        return []
+        return set()
     actions = [anim_data.action] if anim_data.action is not None else []
     for track in anim_data.nla_tracks:
         if not track.mute:
             actions += [s.action for s in track.strips if s.action is not None and not s.mute]
-    names: dict[str, None] = {}
-    for action in actions:
-        for fcurves in _all_fcurve_collections(action):
-            for fc in fcurves:
-                shape = _shape_name_from_path(fc.data_path)
-                if shape is not None and shape in key.key_blocks:
-                    names[shape] = None
-    return list(names)
+    return {(fc.data_path, fc.array_index) for action in actions for fcurves in _all_fcurve_collections(action)
+            for fc in fcurves}
+
+
+def animated_shape_keys(key: bpy.types.Key) -> list[str]:
+    """Shape-key names animated by the Key's active action or any unmuted NLA strip."""
+    names = {_shape_name_from_path(path) for path, _i in animated_paths(key)}
+    return [kb.name for kb in key.key_blocks if kb.name in names]
 
 
 def _all_fcurve_collections(action: bpy.types.Action):

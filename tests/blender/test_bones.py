@@ -316,3 +316,45 @@ def test_the_rules_panels_nod_row_turns_the_head_live(scene):
     row = next(r for r in scene.expressive_speech_rules.gestures if r.name == "accent.nod")
     row.value *= 3
     assert -_turn(arm, "Head", frames)[:, 2].min() > 1.5 * nod
+
+
+def test_the_users_unkeyed_pose_is_held_and_given_back(scene):
+    arm = _armature()
+    hb = arm.pose.bones["Head"]
+    hb.rotation_mode = "QUATERNION"
+    hb.rotation_quaternion = Euler((0, math.radians(20), 0)).to_quaternion()  # posed by hand, not keyed
+    posed = _turn(arm, "Head", [1])[0]
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    during = _turn(arm, "Head", np.arange(1, strip.frame_end, 2))
+    assert np.abs(during[:, 0] - posed[0]).max() < 0.05  # the turn stays under the nods
+    assert during[:, 2].min() < -math.sin(math.radians(1.0))
+    np.testing.assert_allclose(_turn(arm, "Head", [strip.frame_end + 30])[0], posed, atol=1e-5)
+    manage.clear_lines(scene, face)
+    assert not arm.animation_data.nla_tracks  # our strips and the pose hold are gone
+    np.testing.assert_allclose(_turn(arm, "Head", [1])[0], posed, atol=1e-5)
+    assert bones.PROP_POSE not in arm
+
+
+def test_a_face_deformed_by_an_armature_modifier_turns_that_armature(scene):
+    arm = _armature()
+    face = _face(None)
+    face.modifiers.new("Armature", "ARMATURE").object = arm
+    assert _speak(face).armature == arm.name and len(_ours(arm)) == 1
+
+
+def test_a_y_up_rig_nods_down_too(scene):
+    """An FBX rig kept in its own axes: the head bone points +Y, the face looks +Z."""
+    arm = bpy.data.objects.new("Yup", bpy.data.armatures.new("Yup"))
+    scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    e = arm.data.edit_bones.new("Head")
+    e.head, e.tail = (0, 1.55, 0), (0, 1.75, 0)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    fwd = _turn(arm, "Head", np.arange(1, strip.frame_end, 2), axis=(0, 0, 1))
+    assert fwd[:, 1].min() < -math.sin(math.radians(1.0)) and fwd[:, 1].max() < 1e-4
