@@ -38,7 +38,7 @@ def _plain(name: str) -> str:
 
 
 def _find(arm: bpy.types.Object, names) -> str | None:
-    bones = arm.pose.bones
+    bones = arm.data.bones  # (the pose's have the same names; an armature never evaluated has no pose yet)
     for name in names:
         if name in bones:
             return name
@@ -51,11 +51,11 @@ def _find(arm: bpy.types.Object, names) -> str | None:
 def rig_bones(arm: bpy.types.Object) -> tuple[str | None, tuple[str, ...]]:
     """(head bone, eye bones) of an armature: its own fields when set, else by HEAD_BONES / EYE_BONES."""
     set_head = getattr(arm, "speech_head_bone", "").strip()
-    head = None if set_head == NONE else (set_head if set_head in arm.pose.bones else _find(arm, HEAD_BONES))
+    head = None if set_head == NONE else (set_head if set_head in arm.data.bones else _find(arm, HEAD_BONES))
     set_eyes = [n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip()]
     if set_eyes == [NONE]:
         return head, ()
-    eyes = tuple(n for n in set_eyes if n in arm.pose.bones)
+    eyes = tuple(n for n in set_eyes if n in arm.data.bones)
     if not eyes:
         for left, right in EYE_BONES:
             found = tuple(b for b in (_find(arm, (left,)), _find(arm, (right,))) if b)
@@ -95,8 +95,7 @@ def _local_rotations(arm, bone: str, axes, pitch, yaw, roll) -> list:
 
 def _bone_curves(arm, bone: str, frames, rotations) -> dict:
     """F-curves of one bone in its rotation mode (quaternion, axis-angle or its Euler order)."""
-    pb = arm.pose.bones[bone]
-    mode = pb.rotation_mode
+    mode = arm.pose.bones[bone].rotation_mode if arm.pose is not None else "QUATERNION"  # a new pose's default
     base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].'
     if mode == "QUATERNION":
         rows = [tuple(q if q.w >= 0 else -q) for q in rotations]
@@ -189,8 +188,8 @@ def _remember_pose(arm: bpy.types.Object, curves) -> None:
     constant strip, as rest.py does for shape-key sliders: NLA would evaluate them from the rest pose."""
     animated = api.animated_paths(arm)
     record = dict(arm.get(PROP_POSE, {}))
-    new = {f"{p}|{i}": float(arm.path_resolve(p)[i]) for p, i in curves
-           if (p, i) not in animated and f"{p}|{i}" not in record}
+    new = {f"{p}|{i}": float(arm.path_resolve(p)[i]) if arm.pose is not None else _default(p, i)
+           for p, i in curves if (p, i) not in animated and f"{p}|{i}" not in record}
     if not new:
         return
     record.update(new)
@@ -228,6 +227,9 @@ def sweep() -> None:
     placed = {s.action.get(lines.PROP_LINE) for key in bpy.data.shape_keys if key.animation_data is not None
               for t in key.animation_data.nla_tracks for s in t.strips if s.action is not None}
     remove({a.get(lines.PROP_LINE) for _o, _s, a in bone_actions()} - placed)
+    left = {o.name_full for o, _s, _a in bone_actions()}
+    for arm in [o for o in bpy.data.objects if o.type == "ARMATURE" and PROP_POSE in o and o.name_full not in left]:
+        _restore_pose(arm)  # our strips were deleted by hand: the held pose goes back too
 
 
 def _usable(arm) -> str | None:

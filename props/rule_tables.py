@@ -332,9 +332,15 @@ def rulebook(scene):
 
 
 def _prosody(tables, book):
-    """The voice rows (a file saved before they existed has none: the shipped table)."""
-    rows = [r for r, item in zip(prosody_rows(tables), tables.prosody) if not item.error]
-    return core.rulesets.prosody_from_rows(rows, tables.prosody_lead_in) if rows else book.prosody
+    """The voice rows, a red one as shipped (a file saved before they existed has none: the shipped table)."""
+    if not len(tables.prosody):
+        return book.prosody
+    shipped = {r["emotion"]: r for r in core.rulesets.prosody_rows(book.prosody or core.load_prosody())}
+    rows = [shipped.get(item.name, r) if item.error else r for r, item in zip(prosody_rows(tables), tables.prosody)]
+    try:
+        return core.rulesets.prosody_from_rows(rows, tables.prosody_lead_in)
+    except core.RuleError:
+        return book.prosody
 
 
 def _gestures(tables, book):

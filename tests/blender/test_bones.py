@@ -358,3 +358,13 @@ def test_a_y_up_rig_nods_down_too(scene):
     (strip, _a), = _ours(arm)
     fwd = _turn(arm, "Head", np.arange(1, strip.frame_end, 2), axis=(0, 0, 1))
     assert fwd[:, 1].min() < -math.sin(math.radians(1.0)) and fwd[:, 1].max() < 1e-4
+
+
+def test_an_armature_never_evaluated_has_no_pose_yet(scene):
+    """A script's fresh armature (no pose until the depsgraph builds one): found by its bones' names."""
+    data = bpy.data.armatures.new("Fresh")
+    arm = bpy.data.objects.new("Fresh", data)
+    scene.collection.objects.link(arm)
+    assert arm.pose is None or len(arm.pose.bones) == 0
+    face = _face(arm)
+    assert _speak(face).key_count > 0 and _ours(arm) == []

@@ -314,6 +314,9 @@ def test_a_voice_row_applies_on_the_next_speak(face, tts_calls):
     calls = len(tts_calls)
     neutral = next(r for r in bpy.context.scene.expressive_speech_rules.prosody if r.name == "neutral")
     neutral.rate = 80.0  # much faster
+    angry = next(r for r in bpy.context.scene.expressive_speech_rules.prosody if r.name == "angry")
+    angry.pitch = -95.0  # below the table's range: red, spoken as shipped
+    assert "pitch" in angry.error and not neutral.error
     assert len(tts_calls) == calls and first["speech_utterance"] == keys  # not re-spoken, not re-animated
     from expressive_speech.core.utterance_io import loads
 
