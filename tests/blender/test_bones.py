@@ -127,6 +127,15 @@ def _turn(arm, bone, frames, axis=(0, -1, 0)):
     return np.array(out)
 
 
+def _avatar_speaks():
+    """An avatar that spoke LINE: (armature, face, its bone strip)."""
+    arm = _armature()
+    face = _face(arm)
+    _speak(face)
+    (strip, _a), = _ours(arm)
+    return arm, face, strip
+
+
 @pytest.fixture
 def scene(addon):
     addon.expressive_speech.use_blinks = False
@@ -225,10 +234,7 @@ def test_deleting_the_line_strip_drops_its_head_strip(scene):
 
 
 def test_bake_keeps_the_head_strip_playing(scene):
-    arm = _armature()
-    face = _face(arm)
-    _speak(face)
-    (strip, _a), = _ours(arm)
+    arm, face, strip = _avatar_speaks()
     frames = np.arange(1, strip.frame_end, 3)
     before = _turn(arm, "Head", frames)
     assert bpy.ops.speech.bake() == {"FINISHED"}
@@ -239,10 +245,7 @@ def test_bake_keeps_the_head_strip_playing(scene):
 
 
 def test_save_and_reopen_keeps_the_head_strip(scene, tmp_path):
-    arm = _armature()
-    face = _face(arm)
-    _speak(face)
-    (strip, _a), = _ours(arm)
+    arm, face, strip = _avatar_speaks()
     frames = np.arange(1, strip.frame_end, 3)
     before = _turn(arm, "Head", frames)
     path = str(tmp_path / "avatar.blend")
@@ -271,10 +274,7 @@ def test_bone_names_by_list_and_override(scene):
 
 
 def test_live_gesture_strength_and_rules_rows_rewrite_the_head(scene):
-    arm = _armature()
-    face = _face(arm)
-    _speak(face)
-    (strip, _a), = _ours(arm)
+    arm, face, strip = _avatar_speaks()
     frames = np.arange(1, strip.frame_end, 1)
     nod = -_turn(arm, "Head", frames)[:, 2].min()
     scene.expressive_speech.gesture_strength = 0.5  # live: the lines are re-animated
@@ -306,10 +306,7 @@ def test_headless_speak_turns_the_head(scene, capsys, tmp_path):
 
 
 def test_the_rules_panels_nod_row_turns_the_head_live(scene):
-    arm = _armature()
-    face = _face(arm)
-    _speak(face)
-    (strip, _a), = _ours(arm)
+    arm, face, strip = _avatar_speaks()
     frames = np.arange(1, strip.frame_end, 1)
     nod = -_turn(arm, "Head", frames)[:, 2].min()
     bpy.ops.speech.rules_edit()
