@@ -1,7 +1,8 @@
 """Rule tables as editable rows (the sidebar's), rule-set TOML files (load and save), recipe text.
 
 A rule-set file uses the schema of rules/: any of `[[rule]]` (coarticulation), `[phones]`
-(visemes), `[emotions]` and `[[constraint]]` (expressions); sections it lacks are left alone.
+(visemes), `[emotions]` and `[[constraint]]` (expressions), `[prosody]` and `[gestures]` (the
+schemas of prosody.toml and gestures.toml, one level down); sections it lacks are left alone.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ from .prosody import ProsodyRules, prosody_from_data
 from .rulefile import Checker, read_toml
 from .visemes import MOUTH_SHAPES, VisemeMap, parse_recipe, visemes_from_data
 
-SECTIONS = {"rule": "coarticulation", "phones": "visemes", "emotions": "expressions", "constraint": "expressions"}
+SECTIONS = {"rule": "coarticulation", "phones": "visemes", "emotions": "expressions", "constraint": "expressions",
+            "prosody": "prosody", "gestures": "gestures"}
 
 
 # --- coarticulation rows -------------------------------------------------------------------------
@@ -281,6 +283,10 @@ def load_ruleset(path: str | Path, phoneset: PhoneSet) -> dict[str, Any]:
     if "emotions" in data or "constraint" in data:
         out["expressions"] = expressions_from_data(
             {"emotions": data.get("emotions", {}), "constraint": data.get("constraint", [])}, phoneset, file)
+    if "prosody" in data:
+        out["prosody"] = prosody_from_data(Checker(file).table(data["prosody"], "prosody"), file)
+    if "gestures" in data:
+        out["gestures"] = gestures_from_data(Checker(file).table(data["gestures"], "gestures"), file)
     return out
 
 
@@ -304,8 +310,10 @@ def _toml_key(key: str) -> str:
 
 def dump_ruleset(rules: list[dict] | None = None, visemes: list[dict] | None = None,
                  emotions: list[dict] | None = None, constraints: list[dict] | None = None,
-                 title: str = "Expressive Speech rule set") -> str:
-    """Rows → a rule-set TOML file (the schema of rules/)."""
+                 title: str = "Expressive Speech rule set", prosody: tuple[list[dict], float] | None = None,
+                 gestures: tuple[list[dict], list[dict]] | None = None) -> str:
+    """Rows → a rule-set TOML file (the schema of rules/); ``prosody``: (rows, lead-in), ``gestures``: (value
+    rows, emotion rows)."""
     lines = [f"# {title}", ""]
     for row in rules or []:
         data = rule_row_to_data(row)
@@ -325,6 +333,23 @@ def dump_ruleset(rules: list[dict] | None = None, visemes: list[dict] | None = N
             lines += ["[[constraint]]", f"name = {_toml_value(r['name'])}", f"emotion = {_toml_value(r['emotion'])}",
                       f"phones = {_toml_value(split_names(r['phones']))}",
                       f"shapes = {_toml_value(shapes_value(r['shapes']))}", ""]
+    if prosody is not None:
+        rows, lead_in = prosody
+        lines += ["[prosody.ramp]", f"lead_in = {_toml_value(float(lead_in))}", ""]
+        for r in rows:
+            lines += [f"[prosody.emotions.{r['emotion']}]", *(f"{k} = {_toml_value(float(r[k]))}" for k in PROSODY_KEYS),
+                      ""]
+    if gestures is not None:
+        values, emotion_rows = gestures
+        tables: dict[str, list[str]] = {}
+        for r in values:
+            table, _, key = r["name"].partition(".")
+            tables.setdefault(table, []).append(f"{key} = {_toml_value(float(r['value']))}")
+        for table, entries in tables.items():
+            lines += [f"[gestures.{table}]", *entries, ""]
+        for r in emotion_rows:
+            lines += [f"[gestures.emotions.{r['emotion']}]",
+                      *(f"{k} = {_toml_value(float(r[k]))}" for k in EMOTION_FIELDS), ""]
     return "\n".join(lines)
 
 

@@ -58,8 +58,9 @@ def load_into_tables(tables, path: str) -> list[str]:
         for phone, value in loaded["visemes_partial"].items():
             current[book.phoneset.canonical(phone)] = core.rulesets.value_text(value)
         visemes = [{"phone": p, "recipe": r} for p, r in current.items()]
-    rule_tables.fill(tables, loaded.get("coarticulation"), visemes, loaded.get("expressions"))
-    return [k for k in ("coarticulation", "visemes_partial", "expressions") if k in loaded]
+    rule_tables.fill(tables, loaded.get("coarticulation"), visemes, loaded.get("expressions"),
+                     loaded.get("prosody"), loaded.get("gestures"))
+    return [k for k in ("coarticulation", "visemes_partial", "expressions", "prosody", "gestures") if k in loaded]
 
 
 def save_tables(tables, path: str) -> list[str]:
@@ -71,13 +72,20 @@ def save_tables(tables, path: str) -> list[str]:
 
     skipped = [f"{label} {item.name!r}" for label, items in (("rule", tables.rules), ("viseme", tables.visemes),
                                                             ("emotion", tables.emotions),
-                                                            ("constraint", tables.constraints))
+                                                            ("constraint", tables.constraints),
+                                                            ("voice", tables.prosody), ("gesture", tables.gestures))
                for item in items if item.error]
+    shipped = core.default_rules()
+    # a red voice or gesture row is saved as shipped (those files need every emotion and setting to round-trip)
+    prosody = (rule_tables.prosody_rules(tables, shipped) or core.load_prosody()) if len(tables.prosody) else None
+    gestures = (rule_tables.gesture_rules(tables, shipped) or core.load_gestures()) if len(tables.gestures) else None
     text = core.rulesets.dump_ruleset(valid(rule_tables.rule_rows(tables), tables.rules),
                            valid(rule_tables.viseme_rows(tables), tables.visemes),
                            valid(rule_tables.emotion_rows(tables), tables.emotions),
                            valid(rule_tables.constraint_rows(tables), tables.constraints),
-                           title=f"Expressive Speech rule set: {os.path.basename(path)}")
+                           title=f"Expressive Speech rule set: {os.path.basename(path)}",
+                           prosody=(core.rulesets.prosody_rows(prosody), prosody.lead_in) if prosody else None,
+                           gestures=core.rulesets.gesture_rows(gestures) if gestures else None)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return skipped

@@ -328,10 +328,10 @@ def rulebook(scene):
     return core.RuleBook(ps, rs.visemes_from_rows(viseme_rows(tables), ps, book.visemes),
                     rs.rules_from_rows(rules, ps),
                     rs.expressions_from_rows(emotion_rows(tables), constraint_rows(tables), ps),
-                    _prosody(tables, book), _gestures(tables, book))
+                    prosody_rules(tables, book), gesture_rules(tables, book))
 
 
-def _prosody(tables, book):
+def prosody_rules(tables, book):
     """The voice rows, a red one as shipped (a file saved before they existed has none: the shipped table)."""
     if not len(tables.prosody):
         return book.prosody
@@ -343,7 +343,7 @@ def _prosody(tables, book):
         return book.prosody
 
 
-def _gestures(tables, book):
+def gesture_rules(tables, book):
     """The gesture rows; a red row keeps the shipped value."""
     if not len(tables.gestures):
         return book.gestures

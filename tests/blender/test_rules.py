@@ -157,16 +157,24 @@ def test_presets_round_trip_and_a_broken_file_changes_nothing(face, tmp_path):
     rule("OO-L").strength = 0.33
     rule("W").enabled = False
     next(v for v in tables.visemes if v.name == "ae").recipe = "0.4 ee + 0.6 bigaah"
+    next(r for r in tables.prosody if r.name == "sad").rate = -33.0
+    next(r for r in tables.gestures if r.name == "accent.nod").value = 4.5
+    next(r for r in tables.gesture_emotions if r.name == "angry").motion = 2.5
     snapshot = lambda: ([tuple(getattr(r, f) for f in ("name", "enabled", "direction", "sources", "targets",
                                                        "strength", "reach", "decay")) for r in tables.rules],
                         [(v.name, v.recipe) for v in tables.visemes],
                         [(c.name, c.emotion, c.phones, c.shapes) for c in tables.constraints],
-                        [(e.name, e.shapes) for e in tables.emotions])
+                        [(e.name, e.shapes) for e in tables.emotions],
+                        [(r.name, round(r.rate, 4), round(r.pitch, 4)) for r in tables.prosody],
+                        [(r.name, round(r.value, 4)) for r in tables.gestures],
+                        [(r.name, round(r.motion, 4)) for r in tables.gesture_emotions])
     saved = snapshot()
     path = tmp_path / "lesson.toml"
     assert bpy.ops.speech.ruleset_save(filepath=str(path)) == {"FINISHED"}
     bpy.ops.speech.ruleset_preset(preset="shipped:none")
     assert len(tables.rules) == 0
+    bpy.ops.speech.rules_edit(reset=True)  # the voice and gesture tables too (the presets leave them alone)
+    assert next(r for r in tables.gestures if r.name == "accent.nod").value != 4.5
     bpy.ops.speech.ruleset_load(filepath=str(path))
     assert snapshot() == saved
     broken = tmp_path / "broken.toml"

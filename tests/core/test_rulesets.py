@@ -109,3 +109,25 @@ def test_a_malformed_rule_set_names_file_rule_and_key(book, tmp_path):
     path.write_text('colour = "red"\n')
     with pytest.raises(RuleError, match="unknown field"):
         rs.load_ruleset(path, book.phoneset)
+
+
+def test_voice_and_gesture_rows_round_trip_through_a_rule_set_file(tmp_path):
+    from dataclasses import replace
+
+    from expressive_speech.core import load_gestures, load_prosody
+
+    book = RuleBook.load()
+    values, emotions = rs.gesture_rows(replace(load_gestures(), nod=4.0))
+    emotions = [{**r, "motion": 0.5} if r["emotion"] == "sad" else r for r in emotions]
+    voices = [{**r, "rate": -20.0} if r["emotion"] == "sad" else r for r in rs.prosody_rows(load_prosody())]
+    path = tmp_path / "lesson.toml"
+    path.write_text(rs.dump_ruleset(prosody=(voices, 0.4), gestures=(values, emotions)), encoding="utf-8")
+    loaded = rs.load_ruleset(path, book.phoneset)
+    assert set(loaded) == {"prosody", "gestures"}
+    assert loaded["gestures"].nod == 4.0 and loaded["gestures"].emotions["sad"].motion == 0.5
+    assert loaded["prosody"].emotions["sad"].prosody.rate == -20.0 and loaded["prosody"].lead_in == 0.4
+    assert rs.gesture_rows(loaded["gestures"]) == (values, emotions)
+    assert rs.prosody_rows(loaded["prosody"]) == voices
+    path.write_text("[gestures.gaze]\nchance = 3\n", encoding="utf-8")
+    with pytest.raises(RuleError, match="chance"):
+        rs.load_ruleset(path, book.phoneset)
