@@ -365,3 +365,53 @@ def test_an_armature_never_evaluated_has_no_pose_yet(scene):
     assert arm.pose is None or len(arm.pose.bones) == 0
     face = _face(arm)
     assert _speak(face).key_count > 0 and _ours(arm) == []
+
+
+class _Layout:
+    """Records what a panel draws; a property or collection name the data lacks raises (no UI needed)."""
+
+    def __init__(self, log):
+        self.log = log
+
+    def __getattr__(self, name):
+        def call(*a, **k):
+            if name in ("prop", "prop_search"):
+                self.log.append((name, a[1], getattr(a[0], a[1])))
+                if name == "prop_search":
+                    getattr(a[2], a[3])
+            elif name == "template_list":
+                self.log.append((name, a[0], len(getattr(a[2], a[3])), getattr(a[4], a[5])))
+            elif name in ("label", "operator"):
+                self.log.append((name, a[0] if a else k.get("text")))
+            return self
+        return call
+
+
+def test_the_panels_draw_the_new_rows_and_the_bone_fields(scene):
+    from expressive_speech.panels import rules as rules_panel
+    from expressive_speech.panels import speak as speak_panel
+
+    arm = _armature()
+    _face(arm)
+    bpy.ops.speech.rules_edit()
+    tables = scene.expressive_speech_rules
+
+    def draw(panel):
+        log = []
+        panel.draw(type("Self", (), {"layout": _Layout(log), "table": getattr(panel, "table", ""),
+                                     "draw_table": getattr(panel, "draw_table", None)})(), bpy.context)
+        return log
+
+    log = draw(speak_panel.SPEECH_PT_animation)
+    assert ("prop_search", "speech_head_bone", "") in log and ("prop", "speech_eye_bones", "") in log
+    log = draw(rules_panel.SPEECH_PT_rules_prosody)
+    assert any(e[0] == "label" and "next Speak" in e[1] for e in log)
+    assert ("template_list", "SPEECH_UL_prosody", len(tables.prosody), 0) in log
+    log = draw(rules_panel.SPEECH_PT_rules_gestures)
+    assert ("template_list", "SPEECH_UL_gestures", len(tables.gestures), 0) in log
+    assert ("prop", "gesture_strength", scene.expressive_speech.gesture_strength) in log
+    for ul, rows in ((rules_panel.SPEECH_UL_prosody, tables.prosody), (rules_panel.SPEECH_UL_gestures, tables.gestures),
+                     (rules_panel.SPEECH_UL_gesture_emotions, tables.gesture_emotions)):
+        log = []
+        ul.draw_item(None, bpy.context, _Layout(log), tables, rows[0], 0, tables, "", 0)
+        assert any(e[0] == "prop" for e in log)
