@@ -22,7 +22,7 @@ last_timing: dict[str, float] = {}
 
 def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: Settings) -> int:
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
-    from . import blender_api as api, character, edits
+    from . import blender_api as api, bones, character, edits
     from .lines import PROP_SOURCE, PROP_UTTERANCE, store
 
     script = core.parse(action[PROP_SOURCE])
@@ -42,7 +42,12 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
             if strip.action == result.action:
                 lo, hi = result.action.frame_range
                 strip.action_frame_start, strip.action_frame_end = lo, hi
-    return result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    total = result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    if not obj.get(AB_PROP):  # the side-by-side twin leaves the character's head to the original
+        for warning in bones.write_line(obj, result.action, performance,
+                                        bones.character_keys(obj, result.action.get(character.PROP_LINE, ""))):
+            print(f"Expressive Speech: {warning}")
+    return total
 
 
 def lines_of(scene: bpy.types.Scene, claimed: bool = True):
@@ -84,12 +89,13 @@ def edited_lines(scene: bpy.types.Scene) -> list[tuple[str, str]]:
 def reapply(context, source: str = "", include_edited: bool = False, only: str = "") -> int:
     """Re-animate every line in the scene with its tables and controls; returns lines redone. Lines the
     animator edited by hand are skipped unless ``include_edited``; ``only``: just the action of that name."""
-    from . import edits
+    from . import bones, edits
     from .lines import stored_settings
 
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)
+    bones.sweep()  # the head strips of lines deleted by hand
     done = 0
     skipped = 0
     for obj, action in list(lines_of(scene)):
