@@ -6,15 +6,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from .pipeline import RuleBook, Settings, perform
+from .animation_settings import AnimationSettings
 from .errors import SpeechError
-from .rig import available_rigs
-from .animation import AnimationSettings
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from .pipeline import Settings
 
 DEFAULT_LINE = "<surprised>Hi <happy*0.8>Susie"
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .rig import available_rigs
+
     d = AnimationSettings()
     p = argparse.ArgumentParser(prog="python -m expressive_speech",
                                 description="Speak emotion-tagged text: writes DIR/speech.wav and DIR/animation.json.")
@@ -69,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
 def chat(args, settings: Settings, rules) -> int:
     """The --chat loop: one reply line per input line; the mood carries across lines."""
     from .agent import Agent, AgentState, load_agent
+    from .pipeline import perform
     from .export import write_outputs
 
     state = None
@@ -92,10 +97,11 @@ def chat(args, settings: Settings, rules) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] == ["batch"]:  # `python -m expressive_speech batch MANIFEST --out DIR …`
-        from .batch.cli import main as batch_main
+    if argv[:1] == ["batch"]:  # `python -m expressive_speech batch MANIFEST --out DIR …` (its client loads
+        from .batch.cli import main as batch_main  # only what validating the manifest needs)
 
         return batch_main(argv[1:])
+    from .pipeline import RuleBook, Settings, perform
     args = build_parser().parse_args(argv)
     args.out_given = any(a == "--out" or a.startswith("--out=") for a in argv)
     try:
