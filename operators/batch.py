@@ -292,12 +292,16 @@ def _finish(args, plan: _Plan, results: list[Placed], scene, outputs: dict) -> N
         print(f"speak: saved {outputs['blend']}")
     if args.export_gltf:
         from . import blender_api as api
+        from . import bones
 
         folder = os.path.abspath(args.export_gltf)
         os.makedirs(folder, exist_ok=True)
         for name, placed in by_face.items():
             path = os.path.join(folder, _file_name(name) + ".glb")
-            clips = api.export_shape_key_clips(bpy.data.objects[name], [(r.line.id, r.action) for r in placed], path)
+            face = bpy.data.objects[name]
+            line_clips = [(r.line.id, r.action) for r in placed]
+            armature, bone_clips = bones.bone_clips(face, line_clips)
+            clips = api.export_shape_key_clips(face, line_clips, path, armature, bone_clips)
             outputs.setdefault("gltf", {})[name] = {"file": path, "clips": list(clips)}
             print(f"speak: glTF {path} ({len(clips)} clips)")
 

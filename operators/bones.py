@@ -160,6 +160,16 @@ def bone_actions(line_ids=None) -> list[tuple[bpy.types.Object, bpy.types.NlaStr
     return out
 
 
+def bone_clips(face: bpy.types.Object, clips) -> tuple[bpy.types.Object | None, list]:
+    """The face's armature and, of the (name, line action) clips, (name, the line's bone action on it) where the
+    line turns bones: for the glTF export, (None, []) for a face without armature."""
+    arm = character._armature_of(face)
+    if arm is None:
+        return None, []
+    on_arm = {a.get(lines.PROP_LINE): a for o, _s, a in bone_actions() if o == arm}
+    return arm, [(name, on_arm[a.get(lines.PROP_LINE)]) for name, a in clips if a.get(lines.PROP_LINE) in on_arm]
+
+
 def remove(line_ids, keep=()) -> None:
     """Remove the bone strips (and actions, once unused) of these lines, except the actions in ``keep``; an
     armature left without our strips gets the user's pose back."""
@@ -322,4 +332,5 @@ def character_keys(face: bpy.types.Object, line_id: str = "") -> set[str]:
     return names
 
 
-__all__ = ["EYE_BONES", "HEAD_BONES", "bone_actions", "bone_curves", "remove", "rig_bones", "sweep", "write_line"]
+__all__ = ["EYE_BONES", "HEAD_BONES", "bone_actions", "bone_clips", "bone_curves", "remove", "rig_bones", "sweep",
+           "write_line"]

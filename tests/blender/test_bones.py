@@ -1,7 +1,9 @@
 """Head and eye bones (issue 13): a face under an armature nods its head bone and turns its eye bones from the
 speech, in a strip of the line's own on the armature, beside the animator's own animation (bpy 4.5 and 5.2)."""
 
+import json
 import math
+import struct
 
 import pytest
 
@@ -12,7 +14,7 @@ from mathutils import Euler, Vector  # noqa: E402
 
 from expressive_speech.core import load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
-from expressive_speech.operators import bones, cli, live, manage, speaking  # noqa: E402
+from expressive_speech.operators import bones, cli, lines, live, manage, speaking  # noqa: E402
 from expressive_speech.props import rig_table  # noqa: E402
 
 LINE = "Did you see the photographer on the mountain? <angry>I remembered the elephant."
@@ -415,3 +417,103 @@ def test_the_panels_draw_the_new_rows_and_the_bone_fields(scene):
         log = []
         ul.draw_item(None, bpy.context, _Layout(log), tables, rows[0], 0, tables, "", 0)
         assert any(e[0] == "prop" for e in log)
+
+
+def _gltf_state(arm, face):
+    """What the export must leave as it found: NLA tracks, strips, mutes, solos, active actions and slots of the
+    armature and the face's shape keys, the pose, the selection and the active object."""
+    def anim(ad):
+        if ad is None:
+            return None
+        return {"action": ad.action.name if ad.action else None,
+                "slot": getattr(ad, "action_slot", None) and ad.action_slot.identifier,
+                "tracks": [(t.name, t.is_solo, t.mute, [(s.name, s.action.name, s.mute, s.frame_start, s.frame_end)
+                                                       for s in t.strips]) for t in ad.nla_tracks]}
+    return {"arm": anim(arm.animation_data), "face": anim(face.data.shape_keys.animation_data),
+            "pose": {b.name: [tuple(getattr(b, p)) for p in ("location", "rotation_quaternion", "rotation_euler",
+                                                              "rotation_axis_angle", "scale")] for b in arm.pose.bones},
+            "selected": sorted(o.name for o in bpy.context.view_layer.objects if o.select_get()),
+            "active": bpy.context.view_layer.objects.active.name, "actions": sorted(a.name for a in bpy.data.actions)}
+
+
+_WIDTH = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+
+
+def _channels(path, doc, animation, node, target):
+    """The keyframe values (one row per key) of ``animation``'s ``target`` channels on the node named ``node``,
+    read from the GLB's binary chunk (float accessors, tightly packed as the exporter writes them)."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    json_size = struct.unpack_from("<I", data, 12)[0]
+    binary = data[20 + json_size + 8:]
+    ids = [i for i, n in enumerate(doc["nodes"]) if n.get("name") == node]
+    out = []
+    for c in animation["channels"]:
+        if c["target"].get("node") in ids and c["target"]["path"] == target:
+            acc = doc["accessors"][animation["samplers"][c["sampler"]]["output"]]
+            view = doc["bufferViews"][acc["bufferView"]]
+            assert acc["componentType"] == 5126  # FLOAT
+            start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+            values = np.frombuffer(binary, np.float32, acc["count"] * _WIDTH[acc["type"]], start)
+            out.append(values.reshape(acc["count"], -1))
+    return out
+
+
+LONG_ID = "scene_12_take_3_" + "x" * 60  # longer than an NLA track's name
+
+
+@pytest.mark.parametrize("bound", ["parented", "skinned"])
+def test_gltf_clips_carry_the_head_and_eye_bones(scene, capsys, tmp_path, bound):
+    """--batch --export-gltf on a face under an armature (its child, or deformed by it): per line one animation
+    with the face's weights and the head and eye bones' rotations; the armature's own animation stays out."""
+    arm = _armature()
+    _animators_own(arm)
+    face = _face(arm if bound == "parented" else None)
+    if bound == "skinned":
+        face.modifiers.new("Armature", "ARMATURE").object = arm
+        face.vertex_groups.new(name="Head").add(range(len(face.data.vertices)), 1.0, "REPLACE")
+    rows = [{"id": "hello", "character": "Face", "text": LINE},
+            {"id": LONG_ID, "character": "Face", "text": "Well, I never saw it. <happy>But the lake was so beautiful!"}]
+    manifest = tmp_path / "lines.jsonl"
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows), encoding="utf-8")
+    folder = tmp_path / "gltf"
+    assert cli.run(["--batch", str(manifest), "--silent", "--export-gltf", str(folder)]) == 0, capsys.readouterr()
+    doc = api.read_glb_json(str(folder / "Face.glb"))
+    assert sorted(a["name"] for a in doc["animations"]) == ["hello", LONG_ID]
+    names = {n.get("name") for n in doc["nodes"]}
+    assert {"Face", "Head", "LeftEye", "RightEye"} <= names
+    glb = str(folder / "Face.glb")
+    for animation in doc["animations"]:
+        (weights,) = _channels(glb, doc, animation, "Face", "weights")
+        assert weights.max() > 0.1
+        for bone in ("Head", "LeftEye"):
+            (rotation,) = _channels(glb, doc, animation, bone, "rotation")
+            assert len(rotation) > 2 and np.ptp(rotation, axis=0).max() > 1e-3  # it turns
+        times = doc["accessors"][animation["samplers"][0]["input"]]
+        assert times["min"] == [0]
+    assert len(doc["animations"]) == 2  # neither the walk nor the idle action
+    if bound == "skinned":
+        assert doc["nodes"][next(i for i, n in enumerate(doc["nodes"]) if n["name"] == "Face")].get("skin") == 0
+
+
+def test_gltf_export_leaves_the_scene_as_it_was(scene, tmp_path):
+    arm = _armature()
+    _animators_own(arm)
+    arm.pose.bones["Hips"].rotation_quaternion = Euler((0.2, 0, 0)).to_quaternion()  # unkeyed: posed by hand
+    arm.animation_data.nla_tracks["Body"].is_solo = True
+    face = _face(arm)
+    _speak(face, start=1)
+    _speak(face, "A second line.", start=200)
+    face_lines = sorted((s for t in face.data.shape_keys.animation_data.nla_tracks for s in t.strips
+                         if s.action.get(lines.PROP_LINE)), key=lambda s: s.frame_start)
+    clips = [(f"l{i}", s.action) for i, s in enumerate(face_lines)]
+    armature, bone_clips = bones.bone_clips(face, clips)
+    assert armature == arm and [n for n, _a in bone_clips] == ["l0", "l1"]
+    manage.bake_lines(scene, face)  # the face gets an active action, its line strips are muted
+    assert face.data.shape_keys.animation_data.action is not None
+    face.select_set(False)
+    bpy.context.view_layer.objects.active = arm
+    before = _gltf_state(arm, face)
+    names = api.export_shape_key_clips(face, clips, str(tmp_path / "face.glb"), armature, bone_clips)
+    assert names == ["l0", "l1"]
+    assert _gltf_state(arm, face) == before
