@@ -517,3 +517,17 @@ def test_gltf_export_leaves_the_scene_as_it_was(scene, tmp_path):
     names = api.export_shape_key_clips(face, clips, str(tmp_path / "face.glb"), armature, bone_clips)
     assert names == ["l0", "l1"]
     assert _gltf_state(arm, face) == before
+
+
+def test_gltf_lines_that_turn_no_bone_keep_their_names(scene, capsys, tmp_path):
+    """Gestures off: no bone strips; the armature is exported still, and each line's clip is the face's weights."""
+    scene.expressive_speech.use_gestures = False
+    _face(_armature())
+    manifest = tmp_path / "lines.jsonl"
+    manifest.write_text("".join(json.dumps({"id": i, "character": "Face", "text": t}) + "\n"
+                                for i, t in (("one", "Hello there."), ("two", "Goodbye now."))), encoding="utf-8")
+    assert cli.run(["--batch", str(manifest), "--silent", "--export-gltf", str(tmp_path)]) == 0, capsys.readouterr()
+    doc = api.read_glb_json(str(tmp_path / "Face.glb"))
+    assert sorted(a["name"] for a in doc["animations"]) == ["one", "two"]
+    assert "Head" in {n.get("name") for n in doc["nodes"]}
+    assert all(c["target"]["path"] == "weights" for a in doc["animations"] for c in a["channels"])
