@@ -55,10 +55,11 @@ def align_english(samples: np.ndarray, sample_rate: int, script: Script, phonese
                      tuple(warnings))
 
 
-def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg: bool = True) -> list[Segment]:
+def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg: bool = True,
+           fine: bool = True) -> list[Segment]:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
-    frames, each boundary within the resegmenter's band of the model's (human set: +2 points of boundaries
-    within 20 ms on the tuning and the check speakers alike)."""
+    frames, each boundary within the resegmenter's band of the model's; then boundaries on a 2.5 ms hop
+    (core/align/fine.py: speech onsets and ends at silences, per-transition offsets, spectral change)."""
     from .features import FRAME, features
     from .resegment import resegment
 
@@ -69,4 +70,8 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         ns, ne = resegment(feats.mfcc, [s.phone for s in segs], starts, ends, FRAME)
         ns[0], ne[-1] = 0.0, segs[-1].end
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
+    if fine and len(segs) > 1:
+        from .fine import fine_frames, refine_boundaries
+
+        segs = refine_boundaries(segs, fine_frames(samples, sample_rate))
     return segs
