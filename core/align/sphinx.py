@@ -29,6 +29,9 @@ SPHINX_PHONES = frozenset("aa ae ah ao aw ay b ch d dh eh er ey f g hh ih iy jh 
 # our phone ids PocketSphinx's model lacks → the nearest of its own (by mouth and sound); "q" is dropped
 NEAREST = {"ax": "ah", "ix": "ih", "dx": "t", "x": "hh", "yy": "uw", "oe": "er", "oeh": "er", "uu": "uw",
            "ny": "n", "ly": "l", "bh": "b", "hy": "hh", "ky": "k", "rr": "r", "rh": "r"}
+# Gaussians scored per senone (the model's default 4): 8 places the human set's phone boundaries better (within
+# 20 ms: +0.6 points tuning, +1.1 check after the refinement) for ~25 % more decoding time; more gain nothing
+TOPN = 8
 SEED = "expressive_speech_seed"  # the one word of the dictionary file the decoder starts from
 _TOKEN = re.compile(r"[a-z0-9]+(?:'[a-z0-9]+)*'?")
 _lock = threading.RLock()
@@ -148,7 +151,7 @@ def _decoder():
             f.write(f"{SEED} AH\n")
         try:
             dec = Decoder(hmm=os.path.join(_model_dir(), "en-us"), dict=seed, lm=None, samprate=RATE,
-                          bestpath=False, loglevel="FATAL")
+                          bestpath=False, topn=TOPN, loglevel="FATAL")
         except RuntimeError as exc:
             raise BackendError(f"PocketSphinx could not load its English model: {exc}") from None
         finally:
