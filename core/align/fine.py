@@ -36,7 +36,7 @@ TRANSITION_OFFSET = {
 # a boundary then moves to the largest cepstral change nearby, weighed by a Gaussian of SNAP_SIGMA around it
 SNAP_SIGMA = 0.012
 SNAP_REACH = 0.02
-SNAP_SPAN = 3           # frames each side the change is measured over (±7.5 ms)
+SNAP_SPAN = 4           # frames each side of a boundary whose mean cepstra are compared (10 ms)
 
 CLASSES = {c: frozenset(p.split()) for c, p in {
     "vowel": "aa ae ah ao aw ax ay eh er ey ih ix iy ow oy uh uw", "stop": "b d g k p t dx", "affr": "ch jh",
@@ -173,6 +173,19 @@ def transition_offsets(labels: Sequence[str], starts: np.ndarray, end: float) ->
     return out
 
 
+def _change(c: np.ndarray, w: int) -> np.ndarray:
+    """Per frame k: the distance between the mean of the ``w`` frames after k and of the ``w`` before (one peak at
+    a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it)."""
+    n = c.shape[0]
+    out = np.zeros(n)
+    if n <= 2 * w + 1:
+        return out
+    cs = np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
+    k = np.arange(w, n - w - 1)
+    out[k] = np.linalg.norm((cs[k + 1 + w] - cs[k + 1]) - (cs[k] - cs[k - w]), axis=1) / w
+    return out
+
+
 def spectral_snap(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineFrames) -> np.ndarray:
     """Boundaries between two phones moved to the largest cepstral change within SNAP_REACH (near ones weigh
     more)."""
@@ -180,8 +193,7 @@ def spectral_snap(labels: Sequence[str], starts: np.ndarray, end: float, ff: Fin
     c, n, w = ff.ceps, ff.ceps.shape[0], SNAP_SPAN
     if n <= 2 * w + 1:
         return out
-    change = np.zeros(n)
-    change[w:n - w] = np.linalg.norm(c[2 * w:] - c[:-2 * w], axis=1)
+    change = _change(c, w)
     for i in range(1, len(labels)):
         if labels[i] == "sil" or labels[i - 1] == "sil":
             continue

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+import itertools
 import os
 import re
 import tempfile
@@ -32,6 +33,9 @@ NEAREST = {"ax": "ah", "ix": "ih", "dx": "t", "x": "hh", "yy": "uw", "oe": "er",
 # Gaussians scored per senone (the model's default 4): 8 places the human set's phone boundaries better (within
 # 20 ms: +0.6 points tuning, +1.1 check after the refinement) for ~25 % more decoding time; more gain nothing
 TOPN = 8
+# pronunciations offered per token, the dictionary's and reduced variants; the acoustic model picks one (human
+# set: viseme agreement +0.6 points on the tuning and the check speakers)
+MAX_VARIANTS = 8
 SEED = "expressive_speech_seed"  # the one word of the dictionary file the decoder starts from
 _TOKEN = re.compile(r"[a-z0-9]+(?:'[a-z0-9]+)*'?")
 _lock = threading.RLock()
@@ -140,6 +144,22 @@ def pronunciations(token: str, phoneset: PhoneSet) -> list[tuple[str, ...]]:
     return [pron] if pron else []
 
 
+def reduced_variants(prons: Sequence[tuple[str, ...]], cap: int = MAX_VARIANTS) -> list[tuple[str, ...]]:
+    """The pronunciations with their reduced vowels as alternates: any ``ah`` said as ``ih`` (CMUdict writes
+    most unstressed vowels as AH; speakers often say a high schwa, TIMIT's ix), at most ``cap`` in all."""
+    out = list(prons)
+    for pron in prons:
+        idx = [k for k, p in enumerate(pron) if p == "ah"]
+        for r in range(1, len(idx) + 1):
+            for sub in itertools.combinations(idx, r):
+                if len(out) >= cap:
+                    return out
+                alt = tuple("ih" if k in sub else p for k, p in enumerate(pron))
+                if alt not in out:
+                    out.append(alt)
+    return out
+
+
 def _decoder():
     """One PocketSphinx decoder per process: its model, no language model, words added as transcripts need them."""
     dec = _state.get("decoder")
@@ -207,7 +227,7 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
     """PocketSphinx's forced alignment of the script's words over the whole audio. None when the decoder finds
     no path (a transcript with more to say than the audio holds, or nothing like it).
 
-    ``variants``: pronunciations to offer for a token instead of the dictionary's."""
+    ``variants``: pronunciations to offer for a token instead of the dictionary's (and their reductions)."""
     toks = tokens(script)
     if not toks:
         return None
@@ -218,7 +238,7 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         names = []
         kept = []
         for tok, w in toks:
-            prons = (variants or {}).get(tok) or pronunciations(tok, phoneset)
+            prons = (variants or {}).get(tok) or reduced_variants(pronunciations(tok, phoneset))
             if prons:
                 names.append(_register(dec, tok, prons))
                 kept.append(w)

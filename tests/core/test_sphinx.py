@@ -122,3 +122,14 @@ def test_a_long_recording_with_a_two_word_transcript_says_where_the_rest_is():
     assert sum(b - a for a, b in ranges) > 0.8 * duration, cover
     assert all(0.0 <= a < b <= duration + 0.01 for a, b in ranges)
     assert ranges[-1][1] > duration - 1.0   # the speech after the last typed word is named
+
+
+def test_reduced_vowels_are_offered_as_alternates():
+    prons = [("ah", "b", "aw", "t"), ("b", "ah", "t")]
+    out = sphinx.reduced_variants(prons)
+    assert out[:2] == prons
+    assert ("ih", "b", "aw", "t") in out and ("b", "ih", "t") in out
+    assert len(out) == len(set(out))
+    many = sphinx.reduced_variants([("ah",) * 6], cap=5)
+    assert len(many) == 5 and many[0] == ("ah",) * 6
+    assert sphinx.reduced_variants([("s", "iy")]) == [("s", "iy")]
