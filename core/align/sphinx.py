@@ -30,9 +30,9 @@ SPHINX_PHONES = frozenset("aa ae ah ao aw ay b ch d dh eh er ey f g hh ih iy jh 
 # our phone ids PocketSphinx's model lacks → the nearest of its own (by mouth and sound); "q" is dropped
 NEAREST = {"ax": "ah", "ix": "ih", "dx": "t", "x": "hh", "yy": "uw", "oe": "er", "oeh": "er", "uu": "uw",
            "ny": "n", "ly": "l", "bh": "b", "hy": "hh", "ky": "k", "rr": "r", "rh": "r"}
-# Gaussians scored per senone (the model's default 4): 8 places the human set's phone boundaries better (within
-# 20 ms: +0.6 points tuning, +1.1 check after the refinement) for ~25 % more decoding time; more gain nothing
-TOPN = 8
+# Gaussians scored per senone (the model's default 4): 5 places the human set's phone boundaries better (within
+# 20 ms after the refinement: +0.3 points tuning, +1.0 check); 8 gains little more for ~20 % more decoding time
+TOPN = 5
 # pronunciations offered per token, the dictionary's and reduced variants; the acoustic model picks one (human
 # set: viseme agreement +0.6 points on the tuning and the check speakers)
 MAX_VARIANTS = 8
