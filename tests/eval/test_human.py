@@ -7,11 +7,12 @@ import pytest
 from . import human_confidence
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
-# (tune floor, check floor) — issue 11 target in the comment
-ONSET_MEDIAN_MS = (13.5, 16.0)     # target ≤ 12 ms
-ONSET_P90_MS = (45.0, 47.0)        # target ≤ 40 ms
-WITHIN_20MS = (0.74, 0.75)         # target ≥ 85 % of phone boundaries
-VISEME = (0.79, 0.80)              # target ≥ 85 % of 30 fps frames
+# (tune floor, check floor) — reached: onset 8.0 / 9.2 ms, p90 38.5 / 40.8 ms, within 20 ms 80.8 / 83.3 %, viseme
+# 84.4 / 84.4 %; issue 11's target in the comment (the onset targets are met on the tuning speakers)
+ONSET_MEDIAN_MS = (10.0, 11.0)     # target ≤ 12 ms
+ONSET_P90_MS = (40.0, 43.0)        # target ≤ 40 ms
+WITHIN_20MS = (0.795, 0.815)       # target ≥ 85 % of phone boundaries
+VISEME = (0.835, 0.835)            # target ≥ 85 % of 30 fps frames
 
 
 @pytest.fixture(scope="module")
