@@ -120,12 +120,17 @@ def speech_onsets(labels: Sequence[str], starts: np.ndarray, end: float, ff: Fin
             continue
         t = out[i]
         lo_t, hi_t = _bounds(out, i, end)
+        if lo_t >= hi_t:
+            continue
         lo, hi = max(ff.frame(max(t - ONSET_REACH, lo_t)), 0), min(ff.frame(min(t + ONSET_REACH, hi_t)), n - 1)
         top = min(ff.frame(t + 0.12), n - 1)
         quiet = ff.frame(t)
         if hi <= lo or top <= lo or quiet <= 0:
             continue
-        floor = float(np.percentile(e[max(ff.frame(out[i - 1]), quiet - 40, 0):quiet], 20))
+        before = e[max(ff.frame(out[i - 1]), quiet - 40, 0):quiet]   # the silence's last 100 ms at most
+        if before.size == 0:
+            continue
+        floor = float(np.percentile(before, 20))
         peak = lo + int(np.argmax(e[lo:top]))
         level = floor + ONSET_RISE * (float(e[peak]) - floor)
         k = min(peak, hi)
@@ -146,6 +151,8 @@ def speech_ends(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineF
         t = out[i]
         sil_end = out[i + 1] if i + 1 < out.size else end
         lo_t, hi_t = out[i - 1] + MIN_PHONE, sil_end - 0.005
+        if lo_t >= hi_t:
+            continue
         lo, hi = max(ff.frame(max(t - END_REACH, lo_t)), 0), min(ff.frame(min(t + END_REACH, hi_t)), n - 1)
         top_lo = max(ff.frame(t - 0.12), 0)
         quiet_lo, quiet_hi = ff.frame(t), min(ff.frame(sil_end), n)

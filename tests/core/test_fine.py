@@ -54,3 +54,23 @@ def test_short_audio_is_left_alone():
     segs = [Segment("sil", 0.0, 0.005, None), Segment("ah", 0.005, 0.01, 0)]
     out = fine.refine_boundaries(segs, fine.fine_frames(_tone(0.01, 200), SR))
     assert len(out) == 2 and out[-1].end == 0.01
+
+
+def test_a_silence_shorter_than_a_frame_is_no_trouble():
+    x = np.concatenate([_tone(0.2, 300), _quiet(0.002), _tone(0.2, 900)])
+    segs = [Segment("aa", 0.0, 0.2, 0), Segment("sil", 0.2, 0.2015, None), Segment("iy", 0.2015, 0.402, 1)]
+    out = fine.refine_boundaries(segs, fine.fine_frames(x, SR))
+    assert [s.phone for s in out] == ["aa", "sil", "iy"] and out[-1].end == segs[-1].end
+
+
+def test_the_segments_stay_in_order_whatever_their_lengths():
+    rng = np.random.default_rng(5)
+    x = rng.normal(0, 0.1, SR).astype(np.float32) * np.repeat(rng.uniform(0, 1, 50), SR // 50).astype(np.float32)
+    labels = ["sil", "s", "ah", "sil", "w", "iy", "t", "sil", "m", "aa", "l", "sil"]
+    for _ in range(20):
+        cuts = np.sort(rng.uniform(0, 1, len(labels) - 1))
+        edges = np.concatenate(([0.0], cuts, [1.0]))
+        segs = [Segment(p, float(a), float(b), None if p == "sil" else 0) for p, a, b in zip(labels, edges, edges[1:])]
+        out = fine.refine_boundaries(segs, fine.fine_frames(x, SR))
+        assert all(s.end >= s.start for s in out), out
+        assert out[0].start == 0.0 and out[-1].end == 1.0
