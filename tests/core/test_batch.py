@@ -232,7 +232,7 @@ def test_a_run_killed_midway_resumes_to_the_same_bytes(tmp_path):
 
     manifest = tmp_path / "m.jsonl"
     manifest.write_text("".join(json.dumps({"id": f"k{n}", "text": f"<happy>Line number {n} of the killed run."})
-                                + "\n" for n in range(10)))
+                                + "\n" for n in range(40)))  # many: a loaded machine still kills it midway
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
     out = tmp_path / "out"
     run = [sys.executable, "-m", "expressive_speech", "batch", str(manifest), "--out", str(out), "--jobs", "1",
@@ -244,7 +244,7 @@ def test_a_run_killed_midway_resumes_to_the_same_bytes(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     stamped = {p.parent.name for p in out.glob("*/" + STAMP)}
-    assert 3 <= len(stamped) < 10, "the run was not killed midway"
+    assert 3 <= len(stamped) < 40, "the run was not killed midway"
     assert not (out / "report.json").exists()                  # no report from a killed run …
     r = subprocess.run(run + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
