@@ -27,7 +27,7 @@ def _material(name: str, rgba: tuple[float, float, float, float]) -> bpy.types.M
 
 def build_demo_head(context_or_scene: bpy.types.Context | bpy.types.Scene, name: str = "DemoHead") -> bpy.types.Object:
     """Create the demo head object (mesh, materials, FaceGen shape keys), link it and make it active."""
-    from . import demo_head_mesh  # a large table: loaded when a head is made, not at register
+    from . import head_mesh  # numpy geometry: loaded when a head is made, not at register
 
     if isinstance(context_or_scene, bpy.types.Scene):
         scene, collection, view_layer = context_or_scene, context_or_scene.collection, None
@@ -38,7 +38,7 @@ def build_demo_head(context_or_scene: bpy.types.Context | bpy.types.Scene, name:
         collection = getattr(context_or_scene, "collection", None) or scene.collection
         view_layer = context_or_scene.view_layer
 
-    head = demo_head_mesh.build_demo_head_mesh()
+    head = head_mesh.build_demo_head_mesh()
     verts = head.vertices.astype(np.float32)
     n_verts = len(verts)
 
@@ -48,7 +48,7 @@ def build_demo_head(context_or_scene: bpy.types.Context | bpy.types.Scene, name:
     if len(mesh.vertices) != n_verts:  # validate() must never merge or drop our vertices
         raise RuntimeError(f"demo head mesh lost vertices ({len(mesh.vertices)} != {n_verts})")
     mesh.polygons.foreach_set("use_smooth", np.ones(len(mesh.polygons), bool))
-    for mat_name, rgba in demo_head_mesh.MATERIALS:
+    for mat_name, rgba in head_mesh.MATERIALS:
         mesh.materials.append(_material(f"DemoHead.{mat_name}", rgba))
     mesh.polygons.foreach_set("material_index", head.material_indices.astype(np.int32))
     mesh.update()
@@ -64,7 +64,7 @@ def build_demo_head(context_or_scene: bpy.types.Context | bpy.types.Scene, name:
             vg.add(idx.tolist(), float(value), "REPLACE")
 
     obj.shape_key_add(name="Basis", from_mix=False)
-    for key_name in demo_head_mesh.SHAPE_KEY_NAMES:
+    for key_name in head_mesh.SHAPE_KEY_NAMES:
         kb = blender_api.add_shape_key(obj, key_name)
         kb.data.foreach_set("co", (head.vertices + head.shape_keys[key_name]).astype(np.float32).ravel())
         kb.slider_min, kb.slider_max = 0.0, 1.0
