@@ -6,15 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 from .deform import FaceRig, jaw_weight, lip_profile
-from .layout import (BASIS_HALF_GAP, BROW_Z, CAVITY, EAR, EYE, EYE_R, EYE_X, EYE_Z, LID, MAT_INDEX, MOUTH_HALF_WIDTH,
+from .layout import (BASIS_HALF_GAP, BROW, CAVITY, EAR, HAIR, EYE, EYE_R, EYE_X, EYE_Z, LID, MAT_INDEX, MOUTH_HALF_WIDTH,
                      SKIN, TEETH_LO, TEETH_UP, TONGUE, Z_MOUTH_TARGET, DemoHeadMesh, sm)
 from .meshing import Builder, orient, warped
-from .parts import add_ears, add_eyes, add_hair, add_mouth_inside, tongue_tip_weight
+from .parts import add_brows, add_ears, add_eyes, add_hair, add_mouth_inside, tongue_tip_weight
 from .recipes import make_keys, upper_mask
 from .surface import THETA_CHIN, Z_TOP, hair_weight, head_surface, lip_scale
 
 HAIR_VOLUME = 0.0045     # the hair stands this far off the scalp
-BROW_VOLUME = 0.0010
 
 
 def _front_point(x: float, z: float) -> np.ndarray:
@@ -22,14 +21,6 @@ def _front_point(x: float, z: float) -> np.ndarray:
     phi = np.linspace(-1.2, 1.2, 4801)
     p = head_surface(phi, np.full_like(phi, np.arcsin(z / Z_TOP)))
     return p[int(np.argmin(np.abs(p[:, 0] - x) + 10 * (p[:, 1] > 0)))]
-
-
-def _brow_faces(cen: np.ndarray) -> np.ndarray:
-    """Faces of an arched brow band above each eye, thick at the inner end, tapering to the temple."""
-    bx = np.abs(cen[:, 0])
-    arch = BROW_Z + 0.0030 * np.exp(-((bx - 0.034) / 0.013) ** 2) - 0.0020 * sm((bx - 0.040) / 0.012)
-    half = 0.0042 * (1.0 - 0.45 * sm((bx - 0.026) / 0.024)) + 0.0006 * np.exp(-((bx - 0.016) / 0.004) ** 2)
-    return (bx > 0.011) & (bx < 0.053) & (np.abs(cen[:, 2] - arch) < half) & (cen[:, 1] < -0.04)
 
 
 def _head_grid(n_around: int, n_rings: int):
@@ -114,13 +105,8 @@ def build_demo_head_mesh(n_around: int = 72, n_rings: int = 60) -> DemoHeadMesh:
     lip = np.isin(face_col, lip_cols) & (((face_row >= j_m) & (face_row < j_m + n_up))
                                          | ((face_row < j_m) & (face_row >= j_m - n_lo)))
     fa = np.array([f if len(f) == 4 else f + (f[-1],) for f in faces])
-    brow = _brow_faces(head_v[fa].mean(1))
     scalp = hair_weight(head_v[fa].mean(1)) > 0.99   # under the hair cap: dark, so no skin shows at its edge
-    mats = np.where(lip, MAT_INDEX["Lips"], np.where(brow, MAT_INDEX["Brows"],
-                                                     np.where(scalp, MAT_INDEX["Hair"], MAT_INDEX["Skin"])))
-    brow_v = np.unique(fa[brow].ravel())
-    head_v[brow_v, 1] -= BROW_VOLUME
-    B.verts[0] = head_v
+    mats = np.where(lip, MAT_INDEX["Lips"], np.where(scalp, MAT_INDEX["Hair"], MAT_INDEX["Skin"]))
     B.add_faces(orient(head_v, faces, [0.0, 0.01, -0.01]), mats)
     seam = np.zeros(len(head_v), bool)
     seam[seam_row[inner_cols]] = True
@@ -135,6 +121,7 @@ def build_demo_head_mesh(n_around: int = 72, n_rings: int = 60) -> DemoHeadMesh:
     }
 
     lids = add_eyes(B, eye_c, landmarks)
+    add_brows(B, landmarks)
     ear_anchor = {}
     for side_ in (1, -1):
         phi = np.linspace(0.0, side_ * np.pi, 2001)
@@ -156,19 +143,14 @@ def build_demo_head_mesh(n_around: int = 72, n_rings: int = 60) -> DemoHeadMesh:
     seam_all[: len(seam)] = seam
     rig = FaceRig(verts, part, side_all, seam_all, z_m, y_seam, lids, eye_c, t_front)
 
-    # brow landmarks: the brow-coloured vertex nearest each brow's peak
-    for eye, nm in ((1, "brow_left"), (-1, "brow_right")):
-        target = np.array([eye * 0.030, -0.09, BROW_Z + 0.002])
-        dist = np.linalg.norm((verts - target) * [1, 0.2, 1], axis=1)
-        dist = np.where(np.isin(np.arange(n), brow_v), dist, np.inf)
-        landmarks[nm] = int(np.argmin(dist))
-
     keys = make_keys(rig)
     mask = upper_mask(rig)
     groups = {
         "eyes": (part == EYE).astype(float),
         "eyelids": (part == LID).astype(float),
         "ears": (part == EAR).astype(float),
+        "brows": (part == BROW).astype(float),
+        "hair": (part == HAIR).astype(float),
         "mouth_inside": np.isin(part, (CAVITY, TEETH_UP, TEETH_LO, TONGUE)).astype(float),
         "jaw": jaw_weight(rig),
         "upper_face": mask,

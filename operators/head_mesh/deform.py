@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .layout import BASIS_HALF_GAP, BROW_Z, CAVITY, EYE, HINGE, MOUTH_HALF_WIDTH, SKIN, TEETH_LO, TONGUE, g, sm
+from .layout import BASIS_HALF_GAP, BROW, BROW_Z, CAVITY, EYE, HAIR, HINGE, MOUTH_HALF_WIDTH, SKIN, TEETH_LO, TONGUE, g, sm
 from .parts import lid_positions
 
 
@@ -69,7 +69,7 @@ def rig_offsets(r: FaceRig, **p) -> np.ndarray:
     ax = np.abs(x)
     sx = np.sign(x)
     W = MOUTH_HALF_WIDTH
-    skin = (r.part == SKIN).astype(float)
+    skin = np.isin(r.part, (SKIN, BROW, HAIR)).astype(float)   # brows and hair move with the skin they lie on
     s = np.where(r.seam, r.side * 1e-4, z - r.z_m)
     up = (r.side > 0) | ((~r.seam) & (s > 0))
     lo = (r.side < 0) | ((~r.seam) & (s < 0))
@@ -145,8 +145,8 @@ def rig_offsets(r: FaceRig, **p) -> np.ndarray:
     zb = BROW_Z
     vb = np.where(z < zb, np.exp(-((z - zb) / 0.010) ** 2), np.exp(-((z - zb) / 0.030) ** 2))
     vb *= sm((0.02 - y) / 0.04) * skin
-    inner = np.exp(-((ax - 0.012) / 0.013) ** 2) * vb
-    outer = np.exp(-((ax - 0.046) / 0.014) ** 2) * vb
+    inner = np.exp(-((ax - 0.012) / 0.016) ** 2) * vb
+    outer = np.exp(-((ax - 0.044) / 0.016) ** 2) * vb
     left = sm((x + 0.008) / 0.016)
     b_sq = get("brow_squeeze", 0.0)
     b_dn_side = {}

@@ -33,7 +33,7 @@ MATERIALS: tuple[tuple[str, tuple[float, float, float, float]], ...] = (
 MAT_INDEX = {name: i for i, (name, _) in enumerate(MATERIALS)}
 
 # Part ids per vertex.
-SKIN, EYE, LID, CAVITY, TEETH_UP, TEETH_LO, TONGUE, EAR, HAIR = range(9)
+SKIN, EYE, LID, CAVITY, TEETH_UP, TEETH_LO, TONGUE, EAR, HAIR, BROW = range(10)
 
 # Face layout in metres; the head faces -Y, +X is the character's left.
 Z_MOUTH_TARGET = -0.050

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .layout import CAVITY, EAR, EYE, EYE_R, HAIR, LID, MAT_INDEX, TEETH_LO, TEETH_UP, TONGUE, sm
+from .layout import BROW, BROW_Z, CAVITY, EAR, EYE, EYE_R, HAIR, LID, MAT_INDEX, TEETH_LO, TEETH_UP, TONGUE, sm
 from .meshing import Builder, back_axis, front_axis, grid_faces, orient, uv_sphere
-from .surface import Z_TOP, hairline, head_surface
+from .surface import Z_TOP, front_points, hairline, head_surface
 
 LID_ROWS, LID_COLS = 7, 15
 LID_SPREAD = np.radians(82.0)
@@ -150,3 +150,25 @@ def add_hair(B: Builder, n_around: int = 72, n_rows: int = 16, volume: float = 0
     faces += [(idx[-1, c], idx[-1, (c + 1) % n_around], len(p)) for c in range(n_around)]
     faces = orient(np.vstack([p, top]), faces, centre)
     B.add_faces([tuple(v0 + i for i in face) for face in faces], MAT_INDEX["Hair"])
+
+
+def add_brows(B: Builder, landmarks: dict, n_along: int = 18, n_across: int = 5) -> None:
+    """Each brow a thin strip lying on the brow ridge: thick and low at the inner end, arched, tapering to the
+    temple; its edges touch the skin, its middle stands off it a little (it moves with the skin under it)."""
+    u = np.linspace(0.0, 1.0, n_along)
+    bx = 0.012 + 0.041 * u
+    arch = BROW_Z + 0.0032 * np.exp(-((bx - 0.036) / 0.012) ** 2) - 0.0024 * sm((bx - 0.044) / 0.010)
+    half = 0.0040 * (1.0 - 0.55 * sm((u - 0.35) / 0.65)) * (0.55 + 0.45 * sm(u / 0.12))
+    v = np.linspace(-1.0, 1.0, n_across)
+    for side in (1, -1):
+        xx = np.repeat(side * bx, n_across)
+        zz = (arch[:, None] + half[:, None] * v[None, :]).ravel()
+        p = front_points(xx, zz)
+        lift = 0.0003 + 0.0012 * np.tile(1.0 - v ** 2, n_along)
+        p[:, 1] -= lift
+        v0 = B.add_verts(p, BROW)
+        idx = np.arange(n_along * n_across).reshape(n_along, n_across)
+        faces = orient(p, grid_faces(idx, wrap=False), p.mean(0) + np.array([0.0, 0.05, 0.0]))
+        B.add_faces([tuple(v0 + i for i in face) for face in faces], MAT_INDEX["Brows"])
+        peak = int(np.argmin(np.abs(bx - 0.030)))
+        landmarks["brow_left" if side > 0 else "brow_right"] = int(v0 + idx[peak, n_across // 2])

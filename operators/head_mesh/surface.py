@@ -121,3 +121,13 @@ def hair_weight(p: np.ndarray) -> np.ndarray:
     """1 on the scalp, 0 on the skin, a short ramp at the hairline (for the hair's volume)."""
     phi = np.arctan2(p[:, 0], -p[:, 1])
     return sm((p[:, 2] - hairline(phi)) / 0.010) * (p[:, 2] > Z_CHIN + 0.02)
+
+
+def front_points(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Skin points of the skull's front at the given (x, z) (searched along each height's ring)."""
+    phi = np.linspace(-1.3, 1.3, 2601)
+    out = np.empty((len(x), 3))
+    for i, (xi, zi) in enumerate(zip(x, z)):
+        ring = skull(phi, np.full_like(phi, np.arcsin(zi / Z_TOP)))
+        out[i] = [xi, np.interp(xi, ring[:, 0], ring[:, 1]), zi]
+    return out

@@ -5,7 +5,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from expressive_speech.operators import demo_head, demo_head_mesh  # noqa: E402
+from expressive_speech.operators import demo_head, head_mesh  # noqa: E402
 
 FACEGEN = (
     ["aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i", "K", "N", "oh", "ooh,Q", "R", "th", "W"]
@@ -13,6 +13,8 @@ FACEGEN = (
     + ["Anger.upper", "Disgust.upper", "Fear.upper", "Sad.upper", "SmileClosed.upper", "SmileOpen.upper",
        "Surprise.upper"]
     + ["BlinkLeft", "BlinkRight"]
+    + ["browInnerUp", "browOuterUpLeft", "browOuterUpRight", "browDownLeft", "browDownRight"]
+    + [f"eyeLook{d}{s}" for d in ("Up", "Down", "In", "Out") for s in ("Left", "Right")]
 )
 
 
@@ -26,7 +28,7 @@ def head():
 
 @pytest.fixture(scope="module")
 def landmarks():
-    return demo_head_mesh.build_demo_head_mesh().landmarks
+    return head_mesh.build_demo_head_mesh().landmarks
 
 
 def co(obj, key):
@@ -39,14 +41,14 @@ def co(obj, key):
 def test_every_facegen_name_in_order(head):
     names = [kb.name for kb in head.data.shape_keys.key_blocks]
     assert names == ["Basis"] + FACEGEN
-    assert len(names) == 1 + 32
+    assert len(names) == 1 + 32 + 13
     assert head.data.shape_keys.use_relative
     assert bpy.context.view_layer.objects.active == head
 
 
 def test_mesh_is_smooth_with_materials(head):
     me = head.data
-    assert 2000 < len(me.vertices) < 6000
+    assert 4000 < len(me.vertices) < 12000
     smooth = np.zeros(len(me.polygons), bool)
     me.polygons.foreach_get("use_smooth", smooth)
     assert smooth.all()
@@ -58,7 +60,7 @@ def test_mesh_is_smooth_with_materials(head):
     idx = np.zeros(len(me.polygons), np.int32)
     me.polygons.foreach_get("material_index", idx)
     assert len(np.unique(idx)) == len(names)
-    assert {"eyes", "eyelids", "jaw"} <= set(head.vertex_groups.keys())
+    assert {"eyes", "eyelids", "jaw", "ears", "brows", "hair"} <= set(head.vertex_groups.keys())
 
 
 def test_lips_open_close(head, landmarks):
@@ -117,7 +119,7 @@ def test_operator_adds_at_cursor_and_reports():
         assert len(heads) == 2
         obj = bpy.context.view_layer.objects.active
         assert tuple(obj.location) == pytest.approx((1.0, 2.0, 3.0))
-        assert len(bpy.data.materials) == len(demo_head_mesh.MATERIALS)  # reused, not duplicated
+        assert len(bpy.data.materials) == len(head_mesh.MATERIALS)  # reused, not duplicated
     finally:
         bpy.utils.unregister_class(demo_head.SPEECH_OT_add_demo_head)
         bpy.ops.wm.read_factory_settings(use_empty=True)

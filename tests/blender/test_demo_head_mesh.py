@@ -8,8 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-_PATH = pathlib.Path(__file__).resolve().parents[2] / "operators" / "demo_head_mesh.py"
-_spec = importlib.util.spec_from_file_location("demo_head_mesh_under_test", _PATH)
+_DIR = pathlib.Path(__file__).resolve().parents[2] / "operators" / "head_mesh"
+_spec = importlib.util.spec_from_file_location("demo_head_mesh_under_test", _DIR / "__init__.py",
+                                               submodule_search_locations=[str(_DIR)])
 # loaded by path so this lane never imports the package (whose operators need bpy)
 dhm = importlib.util.module_from_spec(_spec)
 sys.modules[_spec.name] = dhm
@@ -32,7 +33,8 @@ def width(head, key):
 
 
 def test_module_never_imports_bpy():
-    assert not re.search(r"^\s*(import|from)\s+bpy", _PATH.read_text(), re.M)
+    for path in _DIR.glob("*.py"):
+        assert not re.search(r"^\s*(import|from)\s+(bpy|\.\.)", path.read_text(), re.M), path
 
 
 def test_names_and_order(head):
@@ -40,14 +42,15 @@ def test_names_and_order(head):
         "aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V",
         "i", "K", "N", "oh", "ooh,Q", "R", "th", "W")
     assert tuple(head.shape_keys) == dhm.SHAPE_KEY_NAMES
-    assert len(dhm.SHAPE_KEY_NAMES) == 16 + 7 + 7 + 2
+    assert len(dhm.SHAPE_KEY_NAMES) == 16 + 7 + 7 + 2 + 5 + 8
+    assert dhm.SHAPE_KEY_NAMES[-13:] == dhm.BROWS + dhm.GAZE
     for e in ("Anger", "Disgust", "Fear", "Sad", "SmileClosed", "SmileOpen", "Surprise"):
         assert e in head.shape_keys and f"{e}.upper" in head.shape_keys
 
 
 def test_geometry_sane(head):
     v = head.vertices
-    assert 2000 < len(v) < 6000
+    assert 4000 < len(v) < 12000
     assert np.isfinite(v).all()
     assert len(head.material_indices) == len(head.faces)
     assert head.material_indices.max() < len(dhm.MATERIALS)
@@ -125,3 +128,56 @@ def test_blink_closes_one_eye(head):
         o_up, o_lo = head.landmarks[f"upper_lid_{other}"], head.landmarks[f"lower_lid_{other}"]
         assert np.abs(head.shape_keys[key][[o_up, o_lo]]).max() == 0.0
     assert head.vertices[head.landmarks["upper_lid_left"], 0] > 0  # the character's left is +X
+
+
+def test_brow_keys_raise_and_lower_each_side(head):
+    lm = head.landmarks
+    k = head.shape_keys
+    for b in ("brow_left", "brow_right"):
+        assert k["browInnerUp"][lm[b], 2] > 0.0005
+        assert k["Surprise"][lm[b], 2] > 0.003
+    assert k["browOuterUpLeft"][lm["brow_left"], 2] > 0.001
+    assert abs(k["browOuterUpLeft"][lm["brow_right"], 2]) < 0.1 * k["browOuterUpLeft"][lm["brow_left"], 2]
+    assert k["browDownRight"][lm["brow_right"], 2] < -0.001
+    assert abs(k["browDownRight"][lm["brow_left"], 2]) < 0.1 * abs(k["browDownRight"][lm["brow_right"], 2])
+
+
+def test_brows_lie_on_the_forehead(head):
+    """The brow strips touch the skin under them: no floating brows."""
+    brow = head.vertex_groups["brows"] > 0
+    skin = head.vertices[(head.vertex_groups["brows"] == 0) & (head.vertices[:, 1] < -0.05)
+                         & (np.abs(head.vertices[:, 2] - 0.045) < 0.02)]
+    d = np.min(np.linalg.norm(head.vertices[brow][:, None, :] - skin[None, ::2, :], axis=2), axis=1)
+    assert d.max() < 0.004
+
+
+def test_gaze_keys_turn_the_eyes(head):
+    eyes = head.vertex_groups["eyes"] > 0
+    v = head.vertices
+    for key, axis, sign in (("eyeLookUpLeft", 2, 1), ("eyeLookDownRight", 2, -1), ("eyeLookOutLeft", 0, 1),
+                            ("eyeLookInLeft", 0, -1), ("eyeLookOutRight", 0, -1), ("eyeLookInRight", 0, 1)):
+        off = head.shape_keys[key]
+        moved = eyes & (np.linalg.norm(off, axis=1) > 1e-6)
+        assert moved.any(), key
+        left = v[moved, 0].mean() > 0
+        assert left == ("Left" in key), key
+        pupil = moved & (v[:, 1] < v[moved, 1].min() + 0.002)   # the front of the eyeball
+        assert sign * off[pupil, axis].mean() > 0.002, key
+        # the eyeball turns: its vertices keep their distance from its centre
+        c = v[moved].mean(0)
+        np.testing.assert_allclose(np.linalg.norm(v[moved] + off[moved] - c, axis=1),
+                                   np.linalg.norm(v[moved] - c, axis=1), atol=2e-4)
+
+
+def test_a_person_not_an_egg(head):
+    """Ears at the sides, hair on the crown, a neck narrower than the head, teeth behind the lips."""
+    v = head.vertices
+    ears = v[head.vertex_groups["ears"] > 0]
+    assert len(ears) and np.abs(ears[:, 0]).min() > 0.05 and ears[:, 0].max() > 0 > ears[:, 0].min()
+    hair = v[head.vertex_groups["hair"] > 0]
+    assert hair[:, 2].max() >= v[:, 2].max() - 1e-9 and hair[:, 2].min() > -0.08
+    neck = v[(v[:, 2] < -0.15) & (v[:, 2] > -0.18)]
+    assert 0.04 < np.abs(neck[:, 0]).max() < 0.8 * np.abs(v[np.abs(v[:, 2]) < 0.01][:, 0]).max()
+    inside = head.vertex_groups["mouth_inside"] > 0
+    lip_y = v[head.landmarks["upper_lip_mid"], 1]
+    assert v[inside, 1].min() > lip_y   # behind the lips at rest

@@ -140,8 +140,11 @@ def test_rig_maps_abstract_shapes_linearly_and_reports_missing(cached, rules):
     assert "mouthClose" in perf.tracks.channels
     assert any("maps no shape key for" in w and "SmileClosed" in w for w in perf.warnings)
     facegen = load_rig("facegen")
-    # FaceGen has no brow or eye-look keys beyond its expressions: the gesture channels stay unmapped
-    assert facegen.unmapped() == [c for c in ABSTRACT_CHANNELS if c.endswith(".lower")] + list(GESTURE_CHANNELS)
+    # FaceGen's gesture channels name ARKit brow/look keys (the demo head has them); bound to a FaceGen head
+    # without them they stay unmapped
+    assert facegen.unmapped() == [c for c in ABSTRACT_CHANNELS if c.endswith(".lower")]
+    plain = facegen.bind([k for k in facegen.keys if not k.startswith(("brow", "eyeLook"))])
+    assert plain.unmapped() == [c for c in ABSTRACT_CHANNELS if c.endswith(".lower")] + list(GESTURE_CHANNELS)
 
 
 def test_blinks_on_the_rigs_blink_keys(rules):

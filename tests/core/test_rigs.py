@@ -150,7 +150,10 @@ def test_mixed_mesh_reports_what_is_missing(cached, rules):
     # ranking lists every preset, the FaceGen keys found too
     ranked = {m.preset: m for m in rank_rigs(mesh)}
     assert set(ranked) == set(available_rigs())
-    assert ranked["facegen"].mapped == {"aah": "Phoneme_aah", "B,M,P": "Phoneme_B,M,P", "BlinkLeft": "BlinkLeft"}
+    gestures = {k: k for k in half if k.startswith(("brow", "eyeLook"))}   # facegen maps the ARKit gesture names
+    assert ranked["facegen"].mapped == {"aah": "Phoneme_aah", "B,M,P": "Phoneme_B,M,P", "BlinkLeft": "BlinkLeft",
+                                        **gestures}
+    assert ranked["arkit"].score > ranked["facegen"].score
 
 
 def test_bind_renames_to_the_meshs_spellings(cached, rules):
