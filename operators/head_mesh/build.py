@@ -14,6 +14,7 @@ from .recipes import make_keys, upper_mask
 from .surface import THETA_CHIN, Z_TOP, hair_weight, head_surface, lip_scale
 
 HAIR_VOLUME = 0.0045     # the hair stands this far off the scalp
+LID_UNDER = 1.07 * EYE_R  # under the lid shells the socket's skin lies on this sphere
 
 
 def _front_point(x: float, z: float) -> np.ndarray:
@@ -58,7 +59,13 @@ def build_demo_head_mesh(n_around: int = 72, n_rings: int = 60) -> DemoHeadMesh:
         eye_c[eye] = c
         dx, dz = pos[:, 0] - c[0], pos[:, 2] - c[2]
         q = np.sqrt((dx / (1.12 * EYE_R)) ** 2 + (dz / (1.08 * EYE_R)) ** 2)
-        y_t = c[1] - np.sqrt(np.maximum(EYE_R ** 2 - dx ** 2 - dz ** 2, 0.0)) + 0.0012
+        r2 = dx ** 2 + dz ** 2
+        # clear the skin from the eyeball where the lids can open (up to the widest, surprised, opening);
+        # under the lids only from the lids' sphere, so the socket has no deep step that would shade the skin
+        y_eye = np.where(r2 < EYE_R ** 2, c[1] - np.sqrt(np.maximum(EYE_R ** 2 - r2, 0.0)) + 0.0012, -1.0)
+        y_lid = np.where(r2 < LID_UNDER ** 2, c[1] - np.sqrt(np.maximum(LID_UNDER ** 2 - r2, 0.0)), -1.0)
+        o = np.maximum(sm((dz - 0.0080) / 0.0025), sm((-dz - 0.0060) / 0.0025))
+        y_t = (1.0 - o) * y_eye + o * y_lid
         w = sm((1.0 - q) / 0.35) * (pos[:, 1] < 0)
         pos[:, 1] += w * np.maximum(y_t - pos[:, 1], 0.0)
 

@@ -16,15 +16,15 @@ def lid_positions(lids: dict, eye_c: dict, eye: int, which: str, amount: float) 
     """A lid shell's vertex indices and positions when `amount` closed (0 = rest, 1 = closed, < 0 = wide)."""
     idx, frac, psi = lids[eye][which]
     c = eye_c[eye]
-    rad = EYE_R * (1.13 if which == "upper" else 1.09)
-    base_open = np.radians(24.0 if which == "upper" else 25.0)
-    span = np.radians(50.0 if which == "upper" else 19.0)
+    rad = np.full(len(frac), EYE_R * (1.13 if which == "upper" else 1.10))
+    base_open = np.radians(15.0 if which == "upper" else 21.0)
+    span = np.radians(38.0 if which == "upper" else 19.0)
     taper = np.cos(np.clip(psi / LID_SPREAD, -1, 1) * np.pi / 2) ** 0.6
     edge = np.pi / 2 - (base_open - amount * span) * taper
     beta = np.radians(12.0) + frac * (edge - np.radians(12.0))
     sgn = 1.0 if which == "upper" else -1.0
     d = np.stack([np.sin(beta) * np.sin(psi), -np.sin(beta) * np.cos(psi), sgn * np.cos(beta)], -1)
-    return idx, c + rad * d
+    return idx, c + rad[:, None] * d
 
 
 def add_eyes(B: Builder, eye_c: dict, landmarks: dict) -> dict:
