@@ -112,7 +112,8 @@ def build_demo_head_mesh(n_around: int = 72, n_rings: int = 60) -> DemoHeadMesh:
     lip = np.isin(face_col, lip_cols) & (((face_row >= j_m) & (face_row < j_m + n_up))
                                          | ((face_row < j_m) & (face_row >= j_m - n_lo)))
     fa = np.array([f if len(f) == 4 else f + (f[-1],) for f in faces])
-    scalp = hair_weight(head_v[fa].mean(1)) > 0.99   # under the hair cap: dark, so no skin shows at its edge
+    # well under the hair cap the scalp is dark too (no skin shows through the cap's gaps)
+    scalp = hair_weight(head_v[fa].mean(1) - np.array([0.0, 0.0, 0.02])) > 0.99
     mats = np.where(lip, MAT_INDEX["Lips"], np.where(scalp, MAT_INDEX["Hair"], MAT_INDEX["Skin"]))
     B.add_faces(orient(head_v, faces, [0.0, 0.01, -0.01]), mats)
     seam = np.zeros(len(head_v), bool)

@@ -42,7 +42,7 @@ def jaw_weight(r: FaceRig) -> np.ndarray:
     s0 = 0.25 * beyond
     tw = 0.0035 + 0.12 * beyond
     smooth = 1.0 / (1.0 + np.exp((s - s0) / tw))
-    c = sm((ax - 0.75 * W) / (0.6 * W))
+    c = sm((ax - 0.80 * W) / (0.2 * W))   # from the corner out the skin follows the jaw smoothly (no fold)
     near_lips = sm((0.014 - np.abs(s)) / 0.006)
     c = np.maximum(c, 1.0 - near_lips)
     w = (1.0 - c) * crisp + c * smooth

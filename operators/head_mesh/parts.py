@@ -57,14 +57,14 @@ def add_eyes(B: Builder, eye_c: dict, landmarks: dict) -> dict:
 def add_mouth_inside(B: Builder, y_seam: float, z_m: float) -> tuple[int, np.ndarray]:
     """A dark bowl behind the lips, upper and lower teeth arches, and the tongue. Returns the tongue's first
     vertex and its vertices (for the tip weight)."""
-    cav_c = np.array([0.0, y_seam + 0.019, z_m - 0.004])
+    cav_c = np.array([0.0, y_seam + 0.016, z_m - 0.004])
     d, _, f = uv_sphere(18, 12, max_polar=np.radians(90))
-    cv = cav_c + back_axis(d) * np.array([0.027, 0.026, 0.019])
+    cv = cav_c + back_axis(d) * np.array([0.029, 0.028, 0.020])
     v0 = B.add_verts(cv, CAVITY)
     B.add_faces([tuple(v0 + i for i in face) for face in orient(cv, f, cav_c, inward=True)], MAT_INDEX["Mouth"])
 
     # teeth: a horseshoe of boxes just behind the lips; the front incisors show when the lips part
-    for part, z0, z1, ra, dy in ((TEETH_UP, z_m - 0.0002, z_m + 0.010, 0.021, 0.0040),
+    for part, z0, z1, ra, dy in ((TEETH_UP, z_m + 0.0009, z_m + 0.0085, 0.021, 0.0050),
                                  (TEETH_LO, z_m - 0.010, z_m - 0.0022, 0.019, 0.0062)):
         psi = np.linspace(-np.radians(62), np.radians(62), 17)
         tv = []

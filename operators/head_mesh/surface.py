@@ -16,11 +16,24 @@ HALF_WIDTH, FRONT_DEPTH, BACK_DEPTH = 0.076, 0.092, 0.100
 # Sculpting tables over height z: side width, front depth and back depth as factors of the ellipsoid,
 # the jaw's taper towards the chin (front only) and the squareness of the cross-section.
 _ZS = np.array([-0.10, -0.08, -0.06, -0.04, -0.02, 0.0, 0.03, 0.06, 0.09, 0.11, 0.12])
-_KX = np.array([1.25, 1.02, 0.90, 0.86, 0.86, 0.88, 0.95, 1.08, 1.20, 1.30, 1.30])
+_KX = np.array([1.30, 1.08, 0.96, 0.92, 0.91, 0.91, 0.96, 1.07, 1.18, 1.28, 1.28])
 _KF = np.array([1.40, 1.30, 1.16, 1.08, 1.02, 1.00, 0.99, 1.10, 1.24, 1.34, 1.34])
 _KB = np.array([1.00, 0.88, 0.84, 0.88, 0.94, 0.98, 1.06, 1.18, 1.30, 1.34, 1.34])
 _JAW = np.array([0.52, 0.36, 0.20, 0.08, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 _SQUARE = np.array([2.3, 2.5, 2.5, 2.4, 2.3, 2.3, 2.4, 2.5, 2.4, 2.2, 2.0])
+
+
+def _smooth(table: np.ndarray, sigma: float = 0.010):
+    """A sculpting table as a smooth function of z (a linear interpolation has creases at its nodes, which show
+    as rings in the shading)."""
+    fine = np.linspace(_ZS[0] - 0.05, _ZS[-1] + 0.05, 561)
+    lin = np.interp(fine, _ZS, table)
+    k = np.exp(-0.5 * ((fine[:, None] - fine[None, :]) / sigma) ** 2)
+    smooth = (k @ lin) / k.sum(axis=1)
+    return lambda z: np.interp(z, fine, smooth)
+
+
+_kx, _kf, _kb, _jaw, _square = (_smooth(t) for t in (_KX, _KF, _KB, _JAW, _SQUARE))
 
 
 def lip_scale(ax):
@@ -66,14 +79,14 @@ def skull(phi, theta):
     """The head above the chin ring: a sculpted, slightly square ellipsoid with the face relief."""
     c = np.cos(theta)
     z = Z_TOP * np.sin(theta)
-    n = np.interp(z, _ZS, _SQUARE)
+    n = _square(z)
     sp, cp = np.sin(phi), np.cos(phi)
     spn = np.sign(sp) * np.abs(sp) ** (2.0 / n)
     cpn = np.sign(cp) * np.abs(cp) ** (2.0 / n)
-    x = HALF_WIDTH * c * np.interp(z, _ZS, _KX) * spn
-    depth = np.where(cp > 0, FRONT_DEPTH * np.interp(z, _ZS, _KF), BACK_DEPTH * np.interp(z, _ZS, _KB))
+    x = HALF_WIDTH * c * _kx(z) * spn
+    depth = np.where(cp > 0, FRONT_DEPTH * _kf(z), BACK_DEPTH * _kb(z))
     y = -depth * c * cpn
-    x = x * (1.0 - np.interp(z, _ZS, _JAW) * sm((cp - 0.05) / 0.75))   # the jaw narrows towards the chin
+    x = x * (1.0 - _jaw(z) * sm((cp - 0.05) / 0.75))   # the jaw narrows towards the chin
     y = y + face_dy(x, z) * sm(-y / 0.045)
     return np.stack([x, y, z], -1)
 
@@ -81,7 +94,7 @@ def skull(phi, theta):
 def _neck_ring(phi, z):
     """The neck's cross-section at height z: an ellipse behind the jaw, widening a little to the shoulders."""
     flare = sm((Z_THROAT - 0.04 - z) / 0.06)
-    rx = 0.050 + 0.026 * flare
+    rx = 0.053 + 0.026 * flare
     front, back = 0.044 + 0.004 * flare, 0.060 + 0.010 * flare
     y0 = 0.5 * (back - front)
     ry = 0.5 * (back + front)
@@ -113,7 +126,7 @@ def head_surface(phi, theta):
 def hairline(phi):
     """Height of the hairline around the head (phi = 0 at the front)."""
     a = np.abs(np.degrees(np.angle(np.exp(1j * np.asarray(phi)))))
-    return np.interp(a, [0, 25, 45, 62, 75, 88, 100, 130, 180], [0.090, 0.086, 0.074, 0.058, 0.040, 0.028,
+    return np.interp(a, [0, 25, 45, 62, 75, 88, 100, 130, 180], [0.083, 0.080, 0.070, 0.056, 0.040, 0.028,
                                                               0.030, -0.030, -0.062])
 
 
