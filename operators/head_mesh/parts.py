@@ -64,7 +64,7 @@ def add_mouth_inside(B: Builder, y_seam: float, z_m: float) -> tuple[int, np.nda
     B.add_faces([tuple(v0 + i for i in face) for face in orient(cv, f, cav_c, inward=True)], MAT_INDEX["Mouth"])
 
     # teeth: a horseshoe of boxes just behind the lips; the front incisors show when the lips part
-    for part, z0, z1, ra, dy in ((TEETH_UP, z_m + 0.0009, z_m + 0.0085, 0.021, 0.0050),
+    for part, z0, z1, ra, dy in ((TEETH_UP, z_m + 0.0006, z_m + 0.0085, 0.021, 0.0042),
                                  (TEETH_LO, z_m - 0.010, z_m - 0.0022, 0.019, 0.0062)):
         psi = np.linspace(-np.radians(62), np.radians(62), 17)
         tv = []
