@@ -146,3 +146,20 @@ def test_brows_ride_higher_when_surprised(head, camera, layout, tmp_path):
         px = render(tmp_path, head, frame, emotion)
         heights[emotion] = brow_height(px, camera, layout, skin_tone(px, camera, layout))
     assert heights["surprised"] > heights["neutral"] + 0.002
+
+
+def test_a_question_ends_with_raised_brows_from_the_gesture_rules(head, camera, layout, tmp_path):
+    """No emotion: only the gesture rules (rules/gestures.toml) move the brows, on the head's brow keys."""
+    from expressive_speech import core
+
+    scene = bpy.context.scene
+    text = "<neutral>So you really did that?"
+    scene.frame_set(1)
+    assert bpy.ops.speech.speak(text=text) == {"FINISHED"}
+    words = core.perform(text, core.Settings.make(fps=scene.render.fps)).utterance.words
+    fps = scene.render.fps
+    at = lambda w: 1 + int(round(0.5 * (w.start + w.end) * fps))  # noqa: E731
+    first, last = render(tmp_path, head, at(words[0]), "first"), render(tmp_path, head, at(words[-1]), "last")
+    h_first = brow_height(first, camera, layout, skin_tone(first, camera, layout))
+    h_last = brow_height(last, camera, layout, skin_tone(last, camera, layout))
+    assert h_last > h_first + 0.001
