@@ -76,12 +76,14 @@ def rig_offsets(r: FaceRig, **p) -> np.ndarray:
     get = p.get
 
     # lips: mouth width (corners in/out), protrusion, opening beyond the jaw
+    # the mouth's bowl widens with the lips, so a wide smile still opens onto its dark inside
+    widening = skin + 0.8 * (r.part == CAVITY) * (np.abs(x) > 0.5 * W)
     width = get("width", 0.0)
     if width:
         fall = 0.016 if width > 0 else 0.008
         hx = np.where(ax <= W, x / W, sx * np.exp(-((ax - W) / fall) ** 2))
         vs = np.exp(-(s / 0.016) ** 2)
-        off[:, 0] += width * hx * vs * skin
+        off[:, 0] += width * hx * vs * widening
         off[:, 1] += 0.45 * width * np.abs(hx) * vs * skin
     prot = get("protrude", 0.0)
     if prot:
@@ -114,7 +116,9 @@ def rig_offsets(r: FaceRig, **p) -> np.ndarray:
     cz, cx = get("corner_z", 0.0), get("corner_x", 0.0)
     if cz or cx:
         wc = g(ax, s, W, 0.0, 0.011, 0.011) + 0.45 * g(ax, s, W + 0.012, 0.008, 0.016, 0.018)
-        wc = wc * np.where(ax < W, sm(ax / W) ** 0.5, 1.0) * skin
+        wc = wc * np.where(ax < W, sm(ax / W) ** 0.5, 1.0)
+        off[:, 0] += sx * cx * wc * (widening - skin)
+        wc = wc * skin
         off[:, 2] += cz * wc
         off[:, 0] += sx * cx * wc
         off[:, 1] += -0.3 * abs(cz) * wc + 0.3 * cx * wc

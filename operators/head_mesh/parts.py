@@ -82,7 +82,11 @@ def add_mouth_inside(B: Builder, y_seam: float, z_m: float) -> tuple[int, np.nda
         ref = np.array([centers[min(face) // 4] * 0.5 + centers[max(face) // 4] * 0.5 for face in f])
         f = orient(tv, f, ref)
         f += [(0, 1, 2, 3)[::-1], tuple(idx[-1])]
-        B.add_faces([tuple(v0 + i for i in face) for face in f], MAT_INDEX["Teeth"])
+        # the back teeth are in the mouth's shade (Workbench casts none): a wide smile shows no bright ends
+        seg = np.array([min(face) // 4 for face in f], float)
+        seg[-2:] = (0, len(psi) - 1)
+        back = np.abs(np.interp(seg + 0.5, np.arange(len(psi)), psi)) > np.radians(44)
+        B.add_faces([tuple(v0 + i for i in face) for face in f], np.where(back, MAT_INDEX["Mouth"], MAT_INDEX["Teeth"]))
 
     tc = np.array([0.0, y_seam + 0.024, z_m - 0.0085])
     d, _, f = uv_sphere(16, 10)
