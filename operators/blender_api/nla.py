@@ -210,6 +210,7 @@ def _sampled_channels(key: bpy.types.Key, scene: bpy.types.Scene | None,
     samples = np.empty((frames.size, len(key.key_blocks)), dtype=np.float32)
     row = np.empty(len(key.key_blocks), dtype=np.float32)
 
+    after = np.empty(len(key.key_blocks), dtype=np.float32)
     old_frame, old_sub = scene.frame_current, scene.frame_subframe
     try:
         for i, frame in enumerate(frames):
@@ -217,6 +218,10 @@ def _sampled_channels(key: bpy.types.Key, scene: bpy.types.Scene | None,
             depsgraph = bpy.context.evaluated_depsgraph_get()
             key.evaluated_get(depsgraph).key_blocks.foreach_get("value", row)
             samples[i] = row
+        # the frame after the range: a strip that ends on a held value drops to the rest there, which the baked
+        # action (holding its last key) must show too
+        scene.frame_set(int(last) + 1)
+        key.evaluated_get(bpy.context.evaluated_depsgraph_get()).key_blocks.foreach_get("value", after)
     finally:
         scene.frame_set(old_frame, subframe=old_sub)
 
@@ -228,5 +233,8 @@ def _sampled_channels(key: bpy.types.Key, scene: bpy.types.Scene | None,
         if values.size > 2:
             flat = (values[1:-1] == values[:-2]) & (values[1:-1] == values[2:])
             keep[1:-1] = ~flat
-        channels[shape] = (frames[keep], values[keep])
+        f, v = frames[keep], values[keep]
+        if values.size and after[col] != samples[-1, col]:
+            f, v = np.append(f, last + 1.0), np.append(v, float(after[col]))
+        channels[shape] = (f, v)
     return channels

@@ -39,14 +39,14 @@ def jaw_weight(r: FaceRig) -> np.ndarray:
     crisp = np.where(r.side < 0, 1.0 - lens, np.where(r.side > 0, lens, (s < 0).astype(float)))
     crisp = np.where(r.seam & (r.side == 0), 0.5, crisp)
     beyond = np.maximum(ax - W, 0.0)
-    s0 = 0.25 * beyond
-    tw = 0.0035 + 0.12 * beyond
+    s0 = 0.05 * beyond
+    tw = 0.0025 + 0.08 * beyond   # the cheeks stretch, the face above the mouth line stays
     smooth = 1.0 / (1.0 + np.exp((s - s0) / tw))
     c = sm((ax - 0.80 * W) / (0.2 * W))   # from the corner out the skin follows the jaw smoothly (no fold)
     near_lips = sm((0.014 - np.abs(s)) / 0.006)
     c = np.maximum(c, 1.0 - near_lips)
     w = (1.0 - c) * crisp + c * smooth
-    w *= sm((0.035 - y) / 0.045) * sm((z + 0.15) / 0.045)   # the neck stays put
+    w *= sm((0.035 - y) / 0.045) * sm((z + 0.130) / 0.022)   # the throat and neck stay put
     w = np.where(r.part == SKIN, w, 0.0)
     w = np.where(np.isin(r.part, (TEETH_LO, TONGUE)), 1.0, w)
     cav = r.part == CAVITY

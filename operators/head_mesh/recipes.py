@@ -11,7 +11,7 @@ from .layout import BLINKS, BROWS, CAVITY, EXPRESSIONS, GAZE, LID, SHAPE_KEY_NAM
 # Phoneme and expression recipes: jaw in degrees, lengths in metres, lid amounts 1 = closed.
 MM = 0.001
 SPEECH_RECIPES = {
-    "aah": dict(jaw=10, up=2.6 * MM, lo=1.0 * MM, width=1.0 * MM),
+    "aah": dict(jaw=10, up=2.2 * MM, lo=1.0 * MM),
     "B,M,P": dict(press=1.0, protrude=0.5 * MM),
     "bigaah": dict(jaw=16, up=3.8 * MM, lo=2.0 * MM, width=3.0 * MM),
     "ch,J,sh": dict(jaw=3, up=3.5 * MM, lo=3.0 * MM, width=-4.5 * MM, protrude=4.5 * MM, pw=0.7),
