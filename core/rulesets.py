@@ -1,7 +1,8 @@
 """Rule tables as editable rows (the sidebar's), rule-set TOML files (load and save), recipe text.
 
 A rule-set file uses the schema of rules/: any of `[[rule]]` (coarticulation), `[phones]`
-(visemes), `[emotions]` and `[[constraint]]` (expressions); sections it lacks are left alone.
+(visemes), `[emotions]` and `[[constraint]]` (expressions), `[prosody]` and `[gestures]` (the
+schemas of prosody.toml and gestures.toml, one level down); sections it lacks are left alone.
 """
 
 from __future__ import annotations
@@ -15,11 +16,16 @@ import numpy as np
 from .coarticulation import RULE_FIELDS, RuleSet, parse_rule, rules_from_data
 from .errors import RuleError
 from .expressions import EXPRESSION_SHAPES, ExpressionRules, expressions_from_data
+from .gesture_rules import EMOTION_FIELDS, FIELDS, GestureRules, gestures_from_data
 from .phonemes import PhoneSet
+from .prosody import KEYS as PROSODY_KEYS
+from .prosody import LIMITS as PROSODY_LIMITS
+from .prosody import ProsodyRules, prosody_from_data
 from .rulefile import Checker, read_toml
 from .visemes import MOUTH_SHAPES, VisemeMap, parse_recipe, visemes_from_data
 
-SECTIONS = {"rule": "coarticulation", "phones": "visemes", "emotions": "expressions", "constraint": "expressions"}
+SECTIONS = {"rule": "coarticulation", "phones": "visemes", "emotions": "expressions", "constraint": "expressions",
+            "prosody": "prosody", "gestures": "gestures"}
 
 
 # --- coarticulation rows -------------------------------------------------------------------------
@@ -208,6 +214,53 @@ def expressions_from_rows(emotions: list[dict], constraints: list[dict], phonese
     return expressions_from_data(_expression_data(good_e, good_c), phoneset, "sidebar")
 
 
+# --- prosody and gesture rows ---------------------------------------------------------------------
+
+def prosody_rows(rules: ProsodyRules) -> list[dict[str, Any]]:
+    """One row per emotion: its pitch, range, rate, volume and rise in percent (rules/prosody.toml)."""
+    return [{"emotion": name, **dict(zip(PROSODY_KEYS, (*voice.prosody.values(), voice.rise)))}
+            for name, voice in rules.emotions.items()]
+
+
+def prosody_from_rows(rows: list[dict[str, Any]], lead_in: float) -> ProsodyRules:
+    """Rows → ProsodyRules (a RuleError names the row and key, as for the file)."""
+    return prosody_from_data({"ramp": {"lead_in": lead_in},
+                              "emotions": {r["emotion"]: {k: r[k] for k in PROSODY_KEYS} for r in rows}}, "sidebar")
+
+
+def gesture_rows(rules: GestureRules) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The gestures table as rows: ``{"name": "accent.raise", "value", "min", "max"}`` per setting and one row of
+    ``raise lower speed motion blink_rate`` per emotion (emotions the file leaves out: neutral values)."""
+    from .gesture_rules import EmotionGesture
+    from .script import EMOTIONS
+
+    values = [{"name": f"{table}.{key}", "value": float(getattr(rules, attr)), "min": lo, "max": hi}
+              for table, fields in FIELDS.items() for key, (attr, lo, hi) in fields.items()]
+    emotions = [{"emotion": e, **{key: float(getattr(rules.emotions.get(e, EmotionGesture()), attr))
+                                  for key, (attr, _lo, _hi) in EMOTION_FIELDS.items()}}
+                for e in EMOTIONS if e != "neutral"]
+    return values, emotions
+
+
+def check_gesture_value(name: str, value: float) -> str:
+    """'' when ``value`` is in range for the gestures setting ``name`` ("accent.raise"), else the problem."""
+    table, _, key = name.partition(".")
+    spec = FIELDS.get(table, {}).get(key)
+    if spec is None:
+        return f"unknown gestures setting {name!r}"
+    _attr, lo, hi = spec
+    return "" if lo <= value <= hi else f"{name}: {value:g} is outside {lo:g}…{hi:g}"
+
+
+def gestures_from_rows(values: list[dict[str, Any]], emotions: list[dict[str, Any]]) -> GestureRules:
+    """Rows → GestureRules; a value out of range (or a minimum above its maximum) is a RuleError naming it."""
+    data: dict[str, Any] = {"emotions": {r["emotion"]: {k: r[k] for k in EMOTION_FIELDS} for r in emotions}}
+    for row in values:
+        table, _, key = row["name"].partition(".")
+        data.setdefault(table, {})[key] = row["value"]
+    return gestures_from_data(data, "sidebar")
+
+
 # --- rule-set files -------------------------------------------------------------------------------
 
 def load_ruleset(path: str | Path, phoneset: PhoneSet) -> dict[str, Any]:
@@ -230,6 +283,10 @@ def load_ruleset(path: str | Path, phoneset: PhoneSet) -> dict[str, Any]:
     if "emotions" in data or "constraint" in data:
         out["expressions"] = expressions_from_data(
             {"emotions": data.get("emotions", {}), "constraint": data.get("constraint", [])}, phoneset, file)
+    if "prosody" in data:
+        out["prosody"] = prosody_from_data(Checker(file).table(data["prosody"], "prosody"), file)
+    if "gestures" in data:
+        out["gestures"] = gestures_from_data(Checker(file).table(data["gestures"], "gestures"), file)
     return out
 
 
@@ -253,8 +310,10 @@ def _toml_key(key: str) -> str:
 
 def dump_ruleset(rules: list[dict] | None = None, visemes: list[dict] | None = None,
                  emotions: list[dict] | None = None, constraints: list[dict] | None = None,
-                 title: str = "Expressive Speech rule set") -> str:
-    """Rows → a rule-set TOML file (the schema of rules/)."""
+                 title: str = "Expressive Speech rule set", prosody: tuple[list[dict], float] | None = None,
+                 gestures: tuple[list[dict], list[dict]] | None = None) -> str:
+    """Rows → a rule-set TOML file (the schema of rules/); ``prosody``: (rows, lead-in), ``gestures``: (value
+    rows, emotion rows)."""
     lines = [f"# {title}", ""]
     for row in rules or []:
         data = rule_row_to_data(row)
@@ -274,6 +333,23 @@ def dump_ruleset(rules: list[dict] | None = None, visemes: list[dict] | None = N
             lines += ["[[constraint]]", f"name = {_toml_value(r['name'])}", f"emotion = {_toml_value(r['emotion'])}",
                       f"phones = {_toml_value(split_names(r['phones']))}",
                       f"shapes = {_toml_value(shapes_value(r['shapes']))}", ""]
+    if prosody is not None:
+        rows, lead_in = prosody
+        lines += ["[prosody.ramp]", f"lead_in = {_toml_value(float(lead_in))}", ""]
+        for r in rows:
+            lines += [f"[prosody.emotions.{r['emotion']}]", *(f"{k} = {_toml_value(float(r[k]))}" for k in PROSODY_KEYS),
+                      ""]
+    if gestures is not None:
+        values, emotion_rows = gestures
+        tables: dict[str, list[str]] = {}
+        for r in values:
+            table, _, key = r["name"].partition(".")
+            tables.setdefault(table, []).append(f"{key} = {_toml_value(float(r['value']))}")
+        for table, entries in tables.items():
+            lines += [f"[gestures.{table}]", *entries, ""]
+        for r in emotion_rows:
+            lines += [f"[gestures.emotions.{r['emotion']}]",
+                      *(f"{k} = {_toml_value(float(r[k]))}" for k in EMOTION_FIELDS), ""]
     return "\n".join(lines)
 
 

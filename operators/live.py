@@ -10,9 +10,6 @@ import bpy
 
 from .. import core
 from ..props import rig_table, rule_tables
-from . import blender_api as api
-from . import character, edits, speaking
-from .lines import PROP_SOURCE, PROP_UTTERANCE, claim, our_actions, store, stored_settings
 
 TYPE_CHECKING = False
 if TYPE_CHECKING:
@@ -25,6 +22,9 @@ last_timing: dict[str, float] = {}
 
 def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: Settings) -> int:
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
+    from . import blender_api as api, bones, character, edits
+    from .lines import PROP_SOURCE, PROP_UTTERANCE, store
+
     script = core.parse(action[PROP_SOURCE])
     utterance = core.load_utterance(action[PROP_UTTERANCE])
     performance = core.animate(script, utterance, settings, rules, rig_table.rig_for(obj, settings.rig))
@@ -42,12 +42,19 @@ def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, set
             if strip.action == result.action:
                 lo, hi = result.action.frame_range
                 strip.action_frame_start, strip.action_frame_end = lo, hi
-    return result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    total = result.key_count + character.rewrite_followers(result.action, performance.tracks.channels)
+    if not obj.get(AB_PROP):  # the side-by-side twin leaves the character's head to the original
+        for warning in bones.write_line(obj, result.action, performance,
+                                        bones.character_keys(obj, result.action.get(character.PROP_LINE, ""))):
+            print(f"Expressive Speech: {warning}")
+    return total
 
 
 def lines_of(scene: bpy.types.Scene, claimed: bool = True):
     """(object, action) for every spoken line of a face in the scene (each face claimed first: a duplicate's
     lines become its own)."""
+    from .lines import PROP_UTTERANCE, claim, our_actions
+
     if claimed:
         claim()
     for obj in scene.objects:
@@ -60,6 +67,8 @@ def lines_of(scene: bpy.types.Scene, claimed: bool = True):
 
 def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Object) -> Settings:
     """The stored voice with the sidebar's current animation controls (and the A/B copy's own switch)."""
+    from . import speaking
+
     props = scene.expressive_speech
     fps = scene.render.fps / scene.render.fps_base
     panel = speaking.core_settings(props, {"voice": stored.voice, "rate": stored.rate, "pitch": stored.pitch,
@@ -72,15 +81,21 @@ def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Ob
 
 def edited_lines(scene: bpy.types.Scene) -> list[tuple[str, str]]:
     """(face, action name) of the lines the animator edited by hand (live re-animation skips them)."""
+    from . import edits
+
     return [(obj.name, a.name) for obj, a in lines_of(scene, claimed=False) if edits.is_edited(a)]
 
 
 def reapply(context, source: str = "", include_edited: bool = False, only: str = "") -> int:
     """Re-animate every line in the scene with its tables and controls; returns lines redone. Lines the
     animator edited by hand are skipped unless ``include_edited``; ``only``: just the action of that name."""
+    from . import bones, edits
+    from .lines import stored_settings
+
     scene = context.scene
     started = time.perf_counter()
     rules = rule_tables.rulebook(scene)
+    bones.sweep()  # the head strips of lines deleted by hand
     done = 0
     skipped = 0
     for obj, action in list(lines_of(scene)):

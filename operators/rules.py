@@ -10,7 +10,6 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import core
 from ..props import rule_tables
-from . import live, manage, speaking
 
 TABLES = [("rules", "Coarticulation", ""), ("visemes", "Visemes", ""), ("emotions", "Emotions", ""),
           ("constraints", "Constraints", "")]
@@ -58,8 +57,9 @@ def load_into_tables(tables, path: str) -> list[str]:
         for phone, value in loaded["visemes_partial"].items():
             current[book.phoneset.canonical(phone)] = core.rulesets.value_text(value)
         visemes = [{"phone": p, "recipe": r} for p, r in current.items()]
-    rule_tables.fill(tables, loaded.get("coarticulation"), visemes, loaded.get("expressions"))
-    return [k for k in ("coarticulation", "visemes_partial", "expressions") if k in loaded]
+    rule_tables.fill(tables, loaded.get("coarticulation"), visemes, loaded.get("expressions"),
+                     loaded.get("prosody"), loaded.get("gestures"))
+    return [k for k in ("coarticulation", "visemes_partial", "expressions", "prosody", "gestures") if k in loaded]
 
 
 def save_tables(tables, path: str) -> list[str]:
@@ -71,13 +71,20 @@ def save_tables(tables, path: str) -> list[str]:
 
     skipped = [f"{label} {item.name!r}" for label, items in (("rule", tables.rules), ("viseme", tables.visemes),
                                                             ("emotion", tables.emotions),
-                                                            ("constraint", tables.constraints))
+                                                            ("constraint", tables.constraints),
+                                                            ("voice", tables.prosody), ("gesture", tables.gestures))
                for item in items if item.error]
+    shipped = core.default_rules()
+    # a red voice or gesture row is saved as shipped (those files need every emotion and setting to round-trip)
+    prosody = (rule_tables.prosody_rules(tables, shipped) or core.load_prosody()) if len(tables.prosody) else None
+    gestures = (rule_tables.gesture_rules(tables, shipped) or core.load_gestures()) if len(tables.gestures) else None
     text = core.rulesets.dump_ruleset(valid(rule_tables.rule_rows(tables), tables.rules),
                            valid(rule_tables.viseme_rows(tables), tables.visemes),
                            valid(rule_tables.emotion_rows(tables), tables.emotions),
                            valid(rule_tables.constraint_rows(tables), tables.constraints),
-                           title=f"Expressive Speech rule set: {os.path.basename(path)}")
+                           title=f"Expressive Speech rule set: {os.path.basename(path)}",
+                           prosody=(core.rulesets.prosody_rows(prosody), prosody.lead_in) if prosody else None,
+                           gestures=core.rulesets.gesture_rows(gestures) if gestures else None)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return skipped
@@ -93,8 +100,11 @@ class SPEECH_OT_rules_edit(bpy.types.Operator):
     reset: bpy.props.BoolProperty(name="Reset", default=False)
 
     def execute(self, context):
+        from . import live
+
         tables = _tables(context)
         if tables.initialised and not self.reset:
+            rule_tables.add_new_tables(tables)  # tables from before the voice and gesture rows
             return {"FINISHED"}
         rule_tables.reset(tables)
         n = live.reapply(context, "reset") if tables.live else 0
@@ -116,6 +126,8 @@ class SPEECH_OT_rule_row(bpy.types.Operator):
                                           ("DOWN", "Move Down", "")])
 
     def execute(self, context):
+        from . import live
+
         tables = _tables(context)
         if not tables.initialised:
             rule_tables.reset(tables)
@@ -169,6 +181,8 @@ class SPEECH_OT_rules_apply(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
+        from . import live
+
         n = live.reapply(context, "apply")
         ms = live.last_timing.get("seconds", 0.0) * 1000
         self.report({"INFO"}, f"Re-animated {n} spoken line{'s' * (n != 1)} in {ms:.0f} ms")
@@ -197,6 +211,8 @@ class SPEECH_OT_ruleset_preset(bpy.types.Operator):
 
 
 def _load(op, context, path: str):
+    from . import live
+
     tables = _tables(context)
     try:
         sections = load_into_tables(tables, path)
@@ -277,6 +293,8 @@ class SPEECH_OT_compare_ab(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        from . import speaking
+
         obj = context.active_object
         if obj is None or obj.type != "MESH" or not speaking.our_actions(obj):
             cls.poll_message_set("Speak a line on the active face first")
@@ -292,6 +310,9 @@ class SPEECH_OT_compare_ab(bpy.types.Operator):
 
 def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     """Duplicate ``obj`` to its side (or refresh the existing copy) and re-animate its lines with rules off."""
+    from . import live, manage, speaking
+    from .lines import PROP_UTTERANCE, stored_settings
+
     name = speaking.fit(f"{obj.name} (no coarticulation)")
     old = bpy.data.objects.get(name)
     if old is not None and old.get(live.AB_PROP):
@@ -309,11 +330,11 @@ def make_ab_copy(context, obj: bpy.types.Object) -> bpy.types.Object:
     # sound strips, markers and WAVs stay the original's), then they are re-animated with the twin's rules
     speaking.claim(copy)
     for action in speaking.our_actions(copy):
-        if live.PROP_UTTERANCE not in action:
+        if PROP_UTTERANCE not in action:
             continue
         try:
             live.reanimate_action(copy, action, rule_tables.rulebook(context.scene),
-                                  live.current_settings(context.scene, live.stored_settings(action), copy))
+                                  live.current_settings(context.scene, stored_settings(action), copy))
         except core.SpeechError as exc:
             print(f"Expressive Speech: {exc}")
     return copy

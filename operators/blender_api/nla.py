@@ -1,4 +1,4 @@
-"""NLA strips of the spoken lines on a shape-key datablock: place, remove, bake into one action."""
+"""NLA strips of the spoken lines on a shape-key datablock (or an armature): place, remove, bake into one action."""
 
 from __future__ import annotations
 
@@ -26,13 +26,14 @@ def _track_has_room(track: bpy.types.NlaTrack, start: float, end: float) -> bool
 
 
 def place_nla_strip(
-    key: bpy.types.Key,
+    key: bpy.types.ID,
     action: bpy.types.Action,
     start_frame: float,
     track_name: str,
     strip_name: str,
 ) -> bpy.types.NlaStrip:
-    """Place `action` as NLA strip `strip_name` on the Key so that action frame 0 plays at `start_frame`.
+    """Place `action` as NLA strip `strip_name` on the Key (or another ID: an armature object for the head and eye
+    bones) so that action frame 0 plays at `start_frame`.
 
     An existing strip of that name is replaced (its track kept). The Key's active action and all other
     tracks and strips are left alone. If the track has no room at that time, a new track above it is used.
@@ -66,12 +67,13 @@ def place_nla_strip(
     strip.name = strip_name
     strip.frame_start_ui = start  # sub-frame start, keeping the length
     strip.action_frame_start, strip.action_frame_end = lo, hi
-    slot = action_slot(action)
+    slot = action_slot(action, key.id_type)
     if slot is not None and strip.action_slot != slot:
         strip.action_slot = slot
     # COMBINE, not REPLACE: shape-key values are offsets from 0, so speech adds onto the animator's own keys
-    # in lower tracks (a held smile) instead of masking every shape it keys. (The active action is evaluated
-    # above all strips with its own blend type, REPLACE by default, so the animator keeps the last word.)
+    # in lower tracks (a held smile) instead of masking every shape it keys; on bones it multiplies quaternions
+    # and adds Euler angles, so a nod rides on the body animation below. (The active action is evaluated above
+    # all strips with its own blend type, REPLACE by default, so the animator keeps the last word.)
     strip.blend_type = "COMBINE"
     # Blender gives a track's first strip HOLD extrapolation, which would pin speech poses outside the line.
     strip.extrapolation = "NOTHING"
@@ -99,7 +101,7 @@ def assign_active_action(anim_data: bpy.types.AnimData, action: bpy.types.Action
 
 
 def remove_nla_strips(
-    key: bpy.types.Key,
+    key: bpy.types.ID,
     predicate_or_prefix: str | Callable[[bpy.types.NlaStrip], bool],
     drop_empty_tracks: bool = True,
     remove_actions: bool = False,
@@ -135,23 +137,23 @@ def remove_nla_strips(
     return removed
 
 
-def animated_shape_keys(key: bpy.types.Key) -> list[str]:
-    """Shape-key names animated by the Key's active action or any unmuted NLA strip."""
-    anim_data = key.animation_data
+def animated_paths(owner: bpy.types.ID) -> set[tuple[str, int]]:
+    """(data path, index) of every F-curve of the ID's active action and of its unmuted NLA strips."""
+    anim_data = owner.animation_data
     if anim_data is None:
-        return []
+        return set()
     actions = [anim_data.action] if anim_data.action is not None else []
     for track in anim_data.nla_tracks:
         if not track.mute:
             actions += [s.action for s in track.strips if s.action is not None and not s.mute]
-    names: dict[str, None] = {}
-    for action in actions:
-        for fcurves in _all_fcurve_collections(action):
-            for fc in fcurves:
-                shape = _shape_name_from_path(fc.data_path)
-                if shape is not None and shape in key.key_blocks:
-                    names[shape] = None
-    return list(names)
+    return {(fc.data_path, fc.array_index) for action in actions for fcurves in _all_fcurve_collections(action)
+            for fc in fcurves}
+
+
+def animated_shape_keys(key: bpy.types.Key) -> list[str]:
+    """Shape-key names animated by the Key's active action or any unmuted NLA strip."""
+    names = {_shape_name_from_path(path) for path, _i in animated_paths(key)}
+    return [kb.name for kb in key.key_blocks if kb.name in names]
 
 
 def _all_fcurve_collections(action: bpy.types.Action):

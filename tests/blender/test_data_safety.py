@@ -241,6 +241,70 @@ def test_lines_spoken_after_bake_show_and_baked_lines_play_once(head):
     np.testing.assert_allclose(_values(head, range(1, 20)), first, atol=2e-3)  # once, not twice
 
 
+def test_clear_keeps_a_bake_edited_by_hand(head, capfd):
+    """Clear removes our bake, but one the animator edited is their work: kept as their own action, with a warning."""
+    key = head.data.shape_keys
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    bake = key.animation_data.action
+    fc = next(iter(api.action_fcurves(bake)))
+    fc.keyframe_points[len(fc.keyframe_points) // 2].co.y += 0.3  # the animator's fix to the bake
+    edited = _keys(bake)
+    name = bake.name
+    assert bpy.ops.speech.clear() == {"FINISHED"}
+    out = capfd.readouterr()
+    assert "kept the bake" in out.out + out.err
+    kept = bpy.data.actions.get(name)
+    assert kept is not None and kept.use_fake_user and _keys(kept) == edited
+    assert not speaking.our_actions(head) and key.animation_data.action is None
+    # an untouched bake still goes with the lines
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    untouched = key.animation_data.action.name
+    assert untouched != name and _keys(bpy.data.actions[name]) == edited  # a new bake never overwrites it
+    assert bpy.ops.speech.clear() == {"FINISHED"}
+    assert bpy.data.actions.get(untouched) is None and _keys(bpy.data.actions[name]) == edited
+    # a new line spoken over an edited bake keeps it the same way, and the next Bake is an action of its own
+    assert bpy.ops.speech.speak(text="Hello there", start_frame=1) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    bake = key.animation_data.action
+    fc = next(iter(api.action_fcurves(bake)))
+    fc.keyframe_points[0].co.y += 0.2
+    second, edited2 = bake.name, _keys(bake)
+    assert bpy.ops.speech.speak(text="Another line", start_frame=60) == {"FINISHED"}
+    assert bpy.ops.speech.bake() == {"FINISHED"}
+    assert key.animation_data.action.name not in (name, second)
+    assert _keys(bpy.data.actions[second]) == edited2 and _keys(bpy.data.actions[name]) == edited
+
+
+def test_another_blender_clearing_the_same_line_leaves_this_ones_audio(head):
+    """Two Blenders, unsaved files, the same line on faces of the same name: each writes (and Clear deletes) its
+    own temp WAV, so the other's sound strip keeps its file."""
+    import subprocess
+    import sys
+    import textwrap
+
+    assert not bpy.data.filepath
+    assert bpy.ops.speech.speak(text="Did you see that?", start_frame=1) == {"FINISHED"}
+    (action,) = speaking.our_actions(head)
+    wav = action["speech_wav"]
+    assert os.path.isfile(wav)
+    other = textwrap.dedent(f"""
+        import bpy, expressive_speech
+        expressive_speech.register()
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        assert bpy.ops.speech.add_demo_head() == {{"FINISHED"}}
+        bpy.context.active_object.name = {head.name!r}
+        assert bpy.ops.speech.speak(text="Did you see that?", start_frame=1) == {{"FINISHED"}}
+        assert bpy.ops.speech.clear() == {{"FINISHED"}}
+        expressive_speech.unregister()
+    """)
+    env = dict(os.environ, PYTHONPATH=os.environ["EXPRESSIVE_SPEECH_TEST_PARENT"])
+    done = subprocess.run([sys.executable, "-c", other], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert os.path.isfile(wav)
+
+
 # --- 17: the add-on's own files and end frame ------------------------------------------------------------------
 
 
