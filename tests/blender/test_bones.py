@@ -16,6 +16,7 @@ from expressive_speech.core import load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import bones, cli, lines, live, manage, speaking  # noqa: E402
 from expressive_speech.props import rig_table  # noqa: E402
+from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 LINE = "Did you see the photographer on the mountain? <angry>I remembered the elephant."
 FACEGEN = ("aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i", "K", "N", "oh", "ooh,Q", "R",
@@ -44,19 +45,7 @@ def _armature(name="Avatar", head="Head", eyes=("LeftEye", "RightEye")):
 
 
 def _face(arm=None, keys=FACEGEN, name="Face"):
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [], [(0, 1, 2, 3)])
-    obj = bpy.data.objects.new(name, mesh)
-    bpy.context.scene.collection.objects.link(obj)
-    obj.shape_key_add(name="Basis")
-    for k in keys:
-        api.add_shape_key(obj, k)
-    obj.parent = arm
-    for o in bpy.context.scene.objects:
-        o.select_set(False)
-    bpy.context.view_layer.objects.active = obj
-    obj.select_set(True)
-    return obj
+    return make_mesh(name, keys, parent=arm)
 
 
 def _animators_own(arm):

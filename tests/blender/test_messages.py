@@ -8,6 +8,7 @@ import pytest
 from expressive_speech.operators import blender_api as api
 from expressive_speech.operators import cli, speaking
 from expressive_speech.operators.demo_head import build_demo_head
+from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 TEXTGRID = '''File type = "ooTextFile"
 Object class = "TextGrid"
@@ -347,21 +348,6 @@ def test_words_only_textgrid_moves_the_mouth_and_says_why(head, tmp_path, capfd)
 # --- item 11: glTF export of a baked multi-mesh character --------------------------------------------------------
 
 
-def _mesh(name, keys, parent, active=False):
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [], [(0, 1, 2, 3)])
-    obj = bpy.data.objects.new(name, mesh)
-    bpy.context.scene.collection.objects.link(obj)
-    obj.shape_key_add(name="Basis")
-    for k in keys:
-        api.add_shape_key(obj, k)
-    obj.parent = parent
-    if active:
-        bpy.context.view_layer.objects.active = obj
-        obj.select_set(True)
-    return obj
-
-
 def _glb_json(path):
     import json
     import struct
@@ -377,9 +363,9 @@ def test_baked_character_exports_one_gltf_animation(addon, tmp_path):
     scene = bpy.context.scene
     arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
     scene.collection.objects.link(arm)
-    teeth = _mesh("Teeth", ["jawOpen"], arm)
-    eyes = _mesh("Eyes", ["eyeWideLeft", "eyeWideRight", "eyeSquintLeft"], arm)
-    head = _mesh("Head", load_rig("arkit").wanted(), arm, active=True)
+    teeth = make_mesh("Teeth", ["jawOpen"], arm, active=False)
+    eyes = make_mesh("Eyes", ["eyeWideLeft", "eyeWideRight", "eyeSquintLeft"], arm, active=False)
+    head = make_mesh("Head", load_rig("arkit").wanted(), arm)
     scene.frame_set(1)
     assert bpy.ops.speech.speak(text="<happy>Hello there friend") == {"FINISHED"}
     scene.frame_set(80)

@@ -12,8 +12,9 @@ import numpy as np  # noqa: E402
 from expressive_speech.props import rig_table  # noqa: E402
 from expressive_speech.core import available_rigs, detect_rig, load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
-from expressive_speech.operators import character, manage, speaking  # noqa: E402
+from expressive_speech.operators import character, speaking  # noqa: E402
 from expressive_speech.operators.baked import BAKED_PROP  # noqa: E402
+from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 LINE = "<surprised>Hi <happy*0.8>Susie, <sad>how are <angry>you <fearful>today, <disgusted>my friend?"
 PRESETS = ("facegen", "arkit", "oculus", "vrchat", "vrm1", "vrm0", "vroid", "preston_blair", "rhubarb", "mpfb")
@@ -23,24 +24,6 @@ EYES = ("eyeBlinkLeft", "eyeBlinkRight", "eyeWideLeft", "eyeWideRight", "eyeSqui
 @pytest.fixture
 def scene(addon):
     return addon
-
-
-def make_mesh(name, keys, parent=None, active=True):
-    mesh = bpy.data.meshes.new(name)
-    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], [], [(0, 1, 2, 3)])
-    obj = bpy.data.objects.new(name, mesh)
-    bpy.context.scene.collection.objects.link(obj)
-    obj.shape_key_add(name="Basis")
-    for k in keys:
-        api.add_shape_key(obj, k)  # at value 0, as a rig's sliders rest (Blender 5.x's shape_key_add gives 1)
-    if parent is not None:
-        obj.parent = parent
-    if active:
-        for o in bpy.context.scene.objects:
-            o.select_set(False)
-        bpy.context.view_layer.objects.active = obj
-        obj.select_set(True)
-    return obj
 
 
 def speak(obj, text=LINE, start=1, meshes=None, rig="AUTO"):
