@@ -56,6 +56,7 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     "validate_manifest": (".batch.manifest", "validate"),
     "BatchConfig": (".batch.config", "BatchConfig"),
     "ManifestChecker": (".batch.config", "LineChecker"),
+    "write_atomic": (".batch.outputs", "write_atomic"),
     # a cached utterance as text (live re-animation keeps it in the .blend)
     "dump_utterance": (".utterance_io", "dumps"),
     "load_utterance": (".utterance_io", "loads"),

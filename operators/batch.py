@@ -108,16 +108,10 @@ def _reported(args, code: int, results: list[Placed] = (), error: str | None = N
                        "failed": sum(e["status"] == "failed" for e in lines)},
            "outputs": outputs or {}, "lines": lines}
     path = Path(args.report).absolute()
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps(doc, indent=1, ensure_ascii=False), encoding="utf-8")
-        os.replace(tmp, path)
+        core.write_atomic(path, json.dumps(doc, indent=1, ensure_ascii=False).encode("utf-8"))
     except OSError as exc:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:  # its folder could not be made
-            pass
         if code == EXIT_BAD_INPUT:
             return code
         print(f"speak: error: cannot write the report {path}: {exc.strerror or exc}", file=sys.stderr)
