@@ -4,8 +4,6 @@ Exit 0: every line placed (and saved/exported); 1: some lines failed (the others
 each failure is one `speak: error:` line); 2: bad input, nothing written; 3: saving or exporting failed.
 """
 
-from __future__ import annotations
-
 import math
 import os
 import re

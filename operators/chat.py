@@ -7,8 +7,6 @@ has spoken nothing yet. The mood (AgentState JSON) and the history live in `scen
 so they are saved with the .blend. Nothing is changed when a reply cannot be spoken.
 """
 
-from __future__ import annotations
-
 import math
 import os
 import sys
@@ -25,13 +23,13 @@ if TYPE_CHECKING:
 
 HISTORY_LIMIT = 500  # exchanges kept in the .blend (the agent's own state keeps its last 200)
 
-_rules_cache: dict[str, tuple[float, AgentRules]] = {}
+_rules_cache: "dict[str, tuple[float, AgentRules]]" = {}
 
 
 @dataclass
 class ChatResult:
-    turn: Turn
-    speak: speaking.SpeakResult
+    turn: "Turn"
+    speak: "speaking.SpeakResult"
     start_frame: float
 
     def summary(self, obj_name: str, agent_name: str) -> str:
@@ -44,7 +42,7 @@ def chat_props(scene: bpy.types.Scene):
     return scene.expressive_speech_chat
 
 
-def agent_rules(path: str | None = None) -> AgentRules:
+def agent_rules(path: str | None = None) -> "AgentRules":
     """The agent file (default rules/agent.toml), re-read when it changes on disk; RuleError if malformed."""
     path = os.path.abspath(bpy.path.abspath(path)) if path else ""
     try:
@@ -58,7 +56,7 @@ def agent_rules(path: str | None = None) -> AgentRules:
     return cached[1]
 
 
-def make_agent(chat) -> Agent:
+def make_agent(chat) -> "Agent":
     """The scene's conversation as a core Agent (a fresh copy of the state: nothing is stored until a reply
     has been spoken)."""
     rules = agent_rules(chat.agent_file)
@@ -98,8 +96,8 @@ def reply_start(scene: bpy.types.Scene, obj: bpy.types.Object, performance) -> f
     return float(math.ceil(end + lead_in(performance, obj) - 1e-3))
 
 
-def say(scene: bpy.types.Scene, obj: bpy.types.Object | None, phrase: str, settings: Settings,
-        options: speaking.SpeakOptions, start_frame: float | None = None, window_manager=None) -> ChatResult:
+def say(scene: bpy.types.Scene, obj: bpy.types.Object | None, phrase: str, settings: "Settings",
+        options: "speaking.SpeakOptions", start_frame: float | None = None, window_manager=None) -> ChatResult:
     """Get the agent's reply to ``phrase`` and speak it on ``obj`` after its last line; store the exchange.
 
     Raises SpeechError (TargetError when there is no face) and changes nothing then."""
@@ -145,7 +143,7 @@ def reset(scene: bpy.types.Scene) -> int:
 # --- operators ------------------------------------------------------------------------------------------
 
 
-def _options(context, props) -> speaking.SpeakOptions:
+def _options(context, props) -> "speaking.SpeakOptions":
     """As for Speak (markers, audio folder and sync from the preferences); the start frame is the chat's."""
     from . import speaking
     from ..props import preferences

@@ -1,8 +1,6 @@
 """Blender side of the built-in demo head: the object builder, the `speech.add_demo_head`
 operator and its Add ▸ Mesh menu entry (registration is left to the package)."""
 
-from __future__ import annotations
-
 import bpy
 import numpy as np
 

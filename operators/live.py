@@ -1,8 +1,6 @@
 """Live re-animation: after a rule or control edit, every spoken line is animated again from the
 timings stored on its action — no new TTS run — and its keys rewritten in place."""
 
-from __future__ import annotations
-
 import time
 from dataclasses import replace
 
@@ -20,7 +18,7 @@ AB_PROP = "speech_ab"  # on an A/B copy: "no-coarticulation"
 last_timing: dict[str, float] = {}
 
 
-def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: Settings) -> int:
+def reanimate_action(obj: bpy.types.Object, action: bpy.types.Action, rules, settings: "Settings") -> int:
     """Animate one stored line again with ``rules``/``settings``; rewrites the action's keys in place."""
     from . import blender_api as api, bones, character, edits
     from .lines import PROP_SOURCE, PROP_UTTERANCE, store
@@ -65,7 +63,7 @@ def lines_of(scene: bpy.types.Scene, claimed: bool = True):
                 yield obj, action
 
 
-def current_settings(scene: bpy.types.Scene, stored: Settings, obj: bpy.types.Object) -> Settings:
+def current_settings(scene: bpy.types.Scene, stored: "Settings", obj: bpy.types.Object) -> "Settings":
     """The stored voice with the sidebar's current animation controls (and the A/B copy's own switch)."""
     from . import speaking
 

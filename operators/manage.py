@@ -1,7 +1,5 @@
 """`speech.clear` and `speech.bake`: remove this add-on's lines from a face, or flatten them for export."""
 
-from __future__ import annotations
-
 import bpy
 
 from .target import FaceOperator, TargetError

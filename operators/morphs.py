@@ -1,8 +1,6 @@
 """`speech.make_half_shapes` (upper/lower halves of expression keys) and `speech.import_morph_set`
 (a FaceGen OBJ base + its morph OBJs as shape keys)."""
 
-from __future__ import annotations
-
 import os
 
 import bpy

@@ -1,8 +1,6 @@
 """Operators of the rig mapping table (Sidebar ▸ Speech ▸ Rig): set it up from a preset, edit rows,
 save it as a user rig preset and load one. Every change re-animates the spoken lines when Live is on."""
 
-from __future__ import annotations
-
 import os
 
 import bpy

@@ -1,8 +1,6 @@
 """Operators of the Rules sidebar: edit/reset the tables, add/remove/duplicate/move rows,
 rule-set presets and files (load/save), re-apply, and the A/B compare face."""
 
-from __future__ import annotations
-
 import os
 
 import bpy

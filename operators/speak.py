@@ -1,7 +1,5 @@
 """`speech.speak`: speak the sidebar's line (or a Text datablock) on the active face."""
 
-from __future__ import annotations
-
 import threading
 
 import bpy
@@ -44,7 +42,7 @@ def _character(context, settings):
     return rig_table.rig_for(obj, settings.rig, names), [obj, *meshes]
 
 
-def _options(context, props, op) -> speaking.SpeakOptions:
+def _options(context, props, op) -> "speaking.SpeakOptions":
     from . import sources, speaking
 
     prefs = preferences.get(context)

@@ -3,8 +3,6 @@
 Light on purpose: the operator classes import it at register time, the speaking machinery loads on first use.
 """
 
-from __future__ import annotations
-
 import bpy
 
 from .. import core

@@ -7,8 +7,6 @@ and loaded from user presets (the schema of presets/rigs/*.toml). When the table
 re-animation build their RigPreset from it (:func:`rig_for`).
 """
 
-from __future__ import annotations
-
 import math
 import os
 import re
@@ -66,7 +64,7 @@ def shape_key_names(obj) -> list[str]:
     return [kb.name for kb in key.key_blocks[1:]] if key else []
 
 
-def fill(table: RigTable, rig: RigPreset, names: list[str] | None = None, enabled: bool = True) -> None:
+def fill(table: RigTable, rig: "RigPreset", names: list[str] | None = None, enabled: bool = True) -> None:
     """Replace the table with ``rig``'s weights; preset keys are renamed to the mesh's spellings of them
     (``names``); keys the mesh lacks keep the preset's name (and show red)."""
     global _applying
@@ -97,7 +95,7 @@ def preset_name_for(obj, choice: str) -> str:
     return choice
 
 
-def init_from_preset(obj, preset: str) -> RigPreset:
+def init_from_preset(obj, preset: str) -> "RigPreset":
     """Fill ``obj``'s table from a shipped preset name, 'AUTO', or a TOML path; raises RuleError."""
     rig = core.load_rig(preset_name_for(obj, preset))
     fill(table_of(obj), rig, shape_key_names(obj))
@@ -120,7 +118,7 @@ def table_data(table: RigTable) -> dict:
     return data
 
 
-def rig_for(obj, preset: str | None = None, names=None) -> RigPreset | None:
+def rig_for(obj, preset: str | None = None, names=None) -> "RigPreset | None":
     """The RigPreset of ``obj``'s mapping table when it is on; else ``preset`` bound to the face's own key names
     when they match only tolerantly (``Phoneme_aah`` for ``aah``); else None (Speak uses the preset as it is).
 
@@ -144,12 +142,12 @@ def auto_preset(names: list[str]) -> str:
     return core.DEFAULT_RIG
 
 
-def _speaks(rig: RigPreset) -> bool:
+def _speaks(rig: "RigPreset") -> bool:
     """Whether the rig moves the mouth (a face with expression keys only cannot lip-sync)."""
     return bool(rig.matrix[:len(core.MOUTH_SHAPES)].any())
 
 
-def bound_preset(preset: str, names: list[str]) -> RigPreset | None:
+def bound_preset(preset: str, names: list[str]) -> "RigPreset | None":
     """``preset`` renamed to the mesh's names (core.RigPreset.bind) when some of its keys match only tolerantly."""
     if not names:
         return None
@@ -234,7 +232,7 @@ def save_preset(table: RigTable, name: str, folder: str | None = None) -> str:
     return path
 
 
-def load_preset(obj, path: str) -> RigPreset:
+def load_preset(obj, path: str) -> "RigPreset":
     """Fill ``obj``'s table from a preset file (validated first: a broken file changes nothing)."""
     rig = core.load_rig(path)
     fill(table_of(obj), rig, shape_key_names(obj))
