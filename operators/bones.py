@@ -55,7 +55,7 @@ def rig_bones(arm: bpy.types.Object) -> tuple[str | None, tuple[str, ...]]:
     set_eyes = [n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip()]
     if set_eyes == [NONE]:
         return head, ()
-    eyes = tuple(n for n in set_eyes if n in arm.data.bones)
+    eyes = tuple(set_eyes) if all(n in arm.data.bones for n in set_eyes) else ()  # a typo: not one eye alone
     if not eyes:
         for left, right in EYE_BONES:
             found = tuple(b for b in (_find(arm, (left,)), _find(arm, (right,))) if b)
@@ -63,6 +63,20 @@ def rig_bones(arm: bpy.types.Object) -> tuple[str | None, tuple[str, ...]]:
                 eyes = found
                 break
     return head, eyes
+
+
+def missing_overrides(arm: bpy.types.Object) -> list[str]:
+    """Warnings for the armature's Head Bone / Eye Bones fields naming bones it does not have (the names
+    found by convention are used instead)."""
+    set_head = getattr(arm, "speech_head_bone", "").strip()
+    names = ([set_head] if set_head and set_head != NONE else []) + [
+        n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip() and n.strip() != NONE]
+    missing = [n for n in names if n not in arm.data.bones]
+    if not missing:
+        return []
+    listed = ", ".join(f"'{n}'" for n in missing)
+    return [f"the armature '{arm.name}' has no bone {listed} (its Head Bone / Eye Bones field): "
+            "the bones found by their usual names are used"]
 
 
 def _axes(arm: bpy.types.Object, head: str | None):
@@ -280,11 +294,12 @@ def write_line(face: bpy.types.Object, action: bpy.types.Action, performance, ke
     if why:
         return [f"head and eye bones not animated: {why}"] if old or rig_bones(arm) != (None, ()) else []
     curves, groups = bone_curves(arm, performance.tracks, gaze_on_keys(performance.rig, keys))
+    warnings = missing_overrides(arm)
     if not curves:
         remove({line_id})
-        return []
+        return warnings
     if any(edits.is_edited(a) for _o, _s, a in old):
-        return [f"the bone keys of '{action.name}' were edited by hand: kept"]
+        return warnings + [f"the bone keys of '{action.name}' were edited by hand: kept"]
     start = float(action[lines.PROP_START])
     # named after the face and the line (one armature can carry several faces' lines at one frame)
     name = lines.fit(f"Speech {face.name} bones {played.name[len(lines.STRIP_PREFIX):]}")
@@ -310,7 +325,7 @@ def write_line(face: bpy.types.Object, action: bpy.types.Action, performance, ke
         placed.action_frame_start, placed.action_frame_end = lo, hi
         placed.name = bones.name
     warning = _masked(arm, curves)
-    return [warning] if warning else []
+    return warnings + ([warning] if warning else [])
 
 
 def _face_strip(face, action):

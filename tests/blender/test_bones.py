@@ -264,6 +264,19 @@ def test_bone_names_by_list_and_override(scene):
     assert bones.rig_bones(arm) == ("Neck", ())
 
 
+def test_a_bone_field_naming_no_bone_warns_and_falls_back(scene):
+    arm = _armature()
+    arm.speech_head_bone = "Hed"  # a typo
+    arm.speech_eye_bones = "LeftEye, RightEy"
+    result = _speak(_face(arm))
+    warned = [w for w in result.warnings if "has no bone" in w]
+    assert len(warned) == 1 and "'Hed'" in warned[0] and "'RightEy'" in warned[0] and "'LeftEye'" not in warned[0]
+    assert bones.rig_bones(arm) == ("Head", ("LeftEye", "RightEye"))  # not one eye alone
+    assert len(_ours(arm)) == 1  # the head still nods (found by its usual name)
+    arm.speech_head_bone, arm.speech_eye_bones = "Head", "LeftEye, RightEye"
+    assert not [w for w in _speak(bpy.data.objects["Face"]).warnings if "has no bone" in w]
+
+
 def test_live_gesture_strength_and_rules_rows_rewrite_the_head(scene):
     arm, face, strip = _avatar_speaks()
     frames = np.arange(1, strip.frame_end, 1)
