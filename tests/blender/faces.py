@@ -1,6 +1,7 @@
 """Test faces: a one-quad mesh with named shape keys, for the Blender tests (tests/blender is on sys.path)."""
 
 import bpy
+import numpy as np
 
 from expressive_speech.operators import blender_api as api
 
@@ -23,3 +24,18 @@ def make_mesh(name, keys, parent=None, active=True):
         bpy.context.view_layer.objects.active = obj
         obj.select_set(True)
     return obj
+
+
+def fcurve_keys(action, digits=None, interpolation=False) -> dict:
+    """Every F-curve of ``action`` (any Blender version's layout) as {(data_path, index): [[frame, value], …]},
+    rounded to ``digits`` when given; with ``interpolation``: ([[frame, value], …], [interpolation, …])."""
+    out = {}
+    for fcurves in api._all_fcurve_collections(action):
+        for fc in fcurves:
+            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+            fc.keyframe_points.foreach_get("co", co)
+            co = co.reshape(-1, 2) if digits is None else co.reshape(-1, 2).round(digits)
+            keys = co.tolist()
+            out[(fc.data_path, fc.array_index)] = (
+                (keys, [k.interpolation for k in fc.keyframe_points]) if interpolation else keys)
+    return out

@@ -17,7 +17,8 @@ from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, 
 
 from expressive_speech import core
 from expressive_speech.operators import blender_api as api
-from expressive_speech.operators import edits, lines, rest, speaking
+from expressive_speech.operators import lines, rest, speaking
+from faces import fcurve_keys
 
 TEXTS = ("Hello there", "Bob", "<happy>soon now", "<sad>oh well")
 STARTS = (20, 70, 120)
@@ -97,13 +98,7 @@ def _ours(a) -> bool:
 
 
 def _keys(action) -> list:
-    out = []
-    for fcurves in api._all_fcurve_collections(action):
-        for fc in fcurves:
-            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
-            fc.keyframe_points.foreach_get("co", co)
-            out.append((fc.data_path, fc.array_index, co.round(5).tolist()))
-    return sorted(out)
+    return sorted(fcurve_keys(action, 5).items())
 
 
 def _anim(idb):

@@ -16,7 +16,7 @@ from expressive_speech.core import load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import bones, cli, lines, live, manage, speaking  # noqa: E402
 from expressive_speech.props import rig_table  # noqa: E402
-from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
+from faces import fcurve_keys, make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 LINE = "Did you see the photographer on the mountain? <angry>I remembered the elephant."
 FACEGEN = ("aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i", "K", "N", "oh", "ooh,Q", "R",
@@ -81,17 +81,7 @@ def _nla_state(arm):
     return {"active": ad.action.name if ad.action else None,
             "tracks": [(t.name, [(s.name, s.action.name, s.frame_start, s.frame_end, s.blend_type) for s in t.strips])
                        for t in ad.nla_tracks if not any(s.action and s.action.get(bones.PROP_BONES) for s in t.strips)],
-            "keys": {a.name: _keys(a) for a in (bpy.data.actions["Walk"], bpy.data.actions["Idle"])}}
-
-
-def _keys(action):
-    out = {}
-    for bag in api._all_fcurve_collections(action):
-        for fc in bag:
-            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
-            fc.keyframe_points.foreach_get("co", co)
-            out[(fc.data_path, fc.array_index)] = co.tolist()
-    return out
+            "keys": {a.name: fcurve_keys(a) for a in (bpy.data.actions["Walk"], bpy.data.actions["Idle"])}}
 
 
 def _speak(face, text=LINE, start=1):

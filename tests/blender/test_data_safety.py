@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from expressive_speech import core  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import edits, live, speaking  # noqa: E402
+from faces import fcurve_keys  # noqa: E402  (tests/blender is on sys.path)
 
 LINE = "<happy>Hello there"
 
@@ -22,13 +23,7 @@ def _sequencer():
 
 
 def _keys(action):
-    out = {}
-    for fcurves in api._all_fcurve_collections(action):
-        for fc in fcurves:
-            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
-            fc.keyframe_points.foreach_get("co", co)
-            out[fc.data_path] = co.round(5).tolist()
-    return out
+    return fcurve_keys(action, 5)
 
 
 def _face_state(obj):

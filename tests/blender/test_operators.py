@@ -12,8 +12,9 @@ import numpy as np  # noqa: E402
 
 from expressive_speech import core  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
-from expressive_speech.operators import manage, speaking  # noqa: E402
+from expressive_speech.operators import speaking  # noqa: E402
 from expressive_speech.operators.baked import BAKED_PROP  # noqa: E402
+from faces import fcurve_keys  # noqa: E402  (tests/blender is on sys.path)
 
 LINE = "<surprised>Hi <happy*0.8>Susie, how are you today?"
 
@@ -45,13 +46,7 @@ def _speech_strips(key):
 
 
 def _fcurve_data(action):
-    out = {}
-    for fcurves in api._all_fcurve_collections(action):
-        for fc in fcurves:
-            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
-            fc.keyframe_points.foreach_get("co", co)
-            out[(fc.data_path, fc.array_index)] = (co.tolist(), [k.interpolation for k in fc.keyframe_points])
-    return out
+    return fcurve_keys(action, interpolation=True)
 
 
 def _anim_data(idblock):

@@ -14,7 +14,7 @@ from expressive_speech.core import available_rigs, detect_rig, load_rig  # noqa:
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import character, speaking  # noqa: E402
 from expressive_speech.operators.baked import BAKED_PROP  # noqa: E402
-from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
+from faces import fcurve_keys, make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 LINE = "<surprised>Hi <happy*0.8>Susie, <sad>how are <angry>you <fearful>today, <disgusted>my friend?"
 PRESETS = ("facegen", "arkit", "oculus", "vrchat", "vrm1", "vrm0", "vroid", "preston_blair", "rhubarb", "mpfb")
@@ -34,13 +34,8 @@ def speak(obj, text=LINE, start=1, meshes=None, rig="AUTO"):
 
 
 def curves(action):
-    out = {}
-    for fcurves in api._all_fcurve_collections(action):
-        for fc in fcurves:
-            co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
-            fc.keyframe_points.foreach_get("co", co)
-            out[api._shape_name_from_path(fc.data_path)] = co.reshape(-1, 2)
-    return out
+    return {api._shape_name_from_path(path): np.array(co, dtype=np.float32)
+            for (path, _i), co in fcurve_keys(action).items()}
 
 
 def line_action(obj):
