@@ -40,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--render", help="write a Workbench preview video (.mp4, .mov or .mkv, with the voice) of the line")
     p.add_argument("--still", help="write a still (.png, .jpg, .tif, .bmp) where the mouth is widest open")
     p.add_argument("--size", type=int, default=480, help="preview width and height in pixels (default 480)")
-    # issue 5: the conversational agent (operators/chat.py)
+    # issue 5: the conversational agent (operators/conversation.py)
     p.add_argument("--chat", action="store_true",
                    help="answer phrases (one a line, from stdin) with the agent's replies, each spoken after the last")
     p.add_argument("--chat-file", help="--chat, reading the phrases from a UTF-8 file instead of stdin")
@@ -110,7 +110,7 @@ def _run(args, context) -> int:
         raise core.SpeechError(f"--size {args.size}: expected 16–4096 pixels")
     check_outputs(args)
     if args.chat or args.chat_file:
-        from .chat import headless_chat
+        from .conversation import headless_chat
 
         return headless_chat(args, context)
     obj = find_face(args, context)

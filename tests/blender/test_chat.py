@@ -12,7 +12,7 @@ bpy = pytest.importorskip("bpy")
 
 from expressive_speech import core  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
-from expressive_speech.operators import chat, cli, speaking  # noqa: E402
+from expressive_speech.operators import cli, conversation, speaking  # noqa: E402
 
 PRAISES = ("You are great", "You're amazing!", "wonderful, well done")
 
@@ -176,7 +176,7 @@ def test_no_face_is_a_clear_error_and_changes_nothing(addon):
     with pytest.raises(RuntimeError, match="no shape keys"):
         _say("hello")
     with pytest.raises(speaking.TargetError, match="no active object"):
-        chat.say(bpy.context.scene, None, "hello", core.Settings.make(), speaking.SpeakOptions(start_frame=1))
+        conversation.say(bpy.context.scene, None, "hello", core.Settings.make(), speaking.SpeakOptions(start_frame=1))
     assert len(_chat().history) == 0 and _chat().state == ""
 
 

@@ -95,7 +95,7 @@ def test_register_imports_no_speech_engine_no_heavy_core_module_and_no_operator_
         # the operators' machinery loads on first use: registering needs only the operator classes
         heavy += sorted(m for m in sys.modules if m.startswith("expressive_speech.operators.")
                         and m.split(".")[2] in ("speaking", "sources", "cli", "batch", "headless", "lines",
-                                                "character", "blender_api", "head_mesh"))
+                                                "character", "blender_api", "head_mesh", "conversation"))
         print("HEAVY", heavy)
         assert hasattr(bpy.types.Scene, "expressive_speech")
         expressive_speech.unregister()
