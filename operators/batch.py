@@ -284,7 +284,7 @@ def _finish(args, plan: _Plan, results: list[Placed], scene, outputs: dict) -> N
         print(f"speak: saved {outputs['blend']}")
     if args.export_gltf:
         from . import blender_api as api
-        from . import bones
+        from . import bones, character
 
         folder = os.path.abspath(args.export_gltf)
         os.makedirs(folder, exist_ok=True)
@@ -293,7 +293,8 @@ def _finish(args, plan: _Plan, results: list[Placed], scene, outputs: dict) -> N
             face = bpy.data.objects[name]
             line_clips = [(r.line.id, r.action) for r in placed]
             armature, bone_clips = bones.bone_clips(face, line_clips)
-            clips = api.export_shape_key_clips(face, line_clips, path, armature, bone_clips)
+            followers = character.follower_clips(face, line_clips)
+            clips = api.export_shape_key_clips(face, line_clips, path, armature, bone_clips, followers)
             outputs.setdefault("gltf", {})[name] = {"file": path, "clips": list(clips)}
             print(f"speak: glTF {path} ({len(clips)} clips)")
 

@@ -73,6 +73,20 @@ def line_actions(line_id: str):
     return out
 
 
+def follower_clips(face, clips) -> list:
+    """For the glTF export: the character's other meshes that follow ``face``'s lines, each as (mesh, [(clip
+    name, its follower action of that line)]), for the (clip name, line action) ``clips``."""
+    by_mesh: dict = {}
+    for name, action in clips:
+        for key, follower in line_actions(action.get(PROP_LINE, "")):
+            if follower == action or follower.get(PROP_FOLLOWS) != face.name:
+                continue
+            mesh = bpy.data.objects.get(follower.get(lines.PROP_OBJECT, ""))
+            if mesh is not None and mesh.type == "MESH" and mesh.data.shape_keys == key:
+                by_mesh.setdefault(mesh, []).append((name, follower))
+    return list(by_mesh.items())
+
+
 def remove_followers(line_ids, keep=()) -> None:
     """Remove the follower actions (and their strips) of these lines, except the actions in ``keep``."""
     keep = {a.name_full for a in keep}

@@ -67,10 +67,13 @@ class _SetAside:
 
 def export_shape_key_clips(obj: bpy.types.Object, clips: list[tuple[str, bpy.types.Action]], filepath: str,
                            armature: bpy.types.Object | None = None,
-                           bone_clips: list[tuple[str, bpy.types.Action]] = ()) -> list[str]:
+                           bone_clips: list[tuple[str, bpy.types.Action]] = (),
+                           followers: list[tuple[bpy.types.Object, list[tuple[str, bpy.types.Action]]]] = ()
+                           ) -> list[str]:
     """Write ``obj`` and one animation per clip (named as given) to the GLB ``filepath``; the animation names.
     With ``armature`` (the face's) it is written too, and each (name, bone action) of ``bone_clips`` goes into
-    the animation of the clip of that name, beside the face's weights.
+    the animation of the clip of that name, beside the face's weights; so do the weights of each (mesh, [(name,
+    action)]) of ``followers``, the character's other meshes (teeth, eyes) with the line's actions on them.
 
     The exporter (`ACTIONS` mode) exports an NLA track holding one unmuted strip as one animation: each clip
     gets such a track (and its bone action a track of the same name on the armature, merged with it by track
@@ -79,6 +82,9 @@ def export_shape_key_clips(obj: bpy.types.Object, clips: list[tuple[str, bpy.typ
     if armature is not None and armature.animation_data is not None and armature.animation_data.use_tweak_mode:
         raise RuntimeError(f"the NLA of the armature '{armature.name}' is in tweak mode: leave it to export")
     held = [_SetAside(obj.data.shape_keys, "KEY")] + ([_SetAside(armature, "OBJECT")] if armature is not None else [])
+    others = [(_SetAside(mesh.data.shape_keys, "KEY"), mesh, mesh_clips) for mesh, mesh_clips in followers]
+    held += [h for h, _m, _c in others]
+    by_track = armature is not None or bool(others)  # one animation per track name across objects
     # the exporter sets every bone to its rest pose before each action: the user's unkeyed pose comes back after
     bones = armature.pose.bones if armature is not None and armature.pose is not None else ()
     pose = [(b, {p: tuple(getattr(b, p)) for p in POSE_PROPS}) for b in bones]
@@ -86,14 +92,14 @@ def export_shape_key_clips(obj: bpy.types.Object, clips: list[tuple[str, bpy.typ
     active = bpy.context.view_layer.objects.active
     names = {}
     options = {}
-    if armature is not None:  # one animation per track name (face and armature), not per action
+    if by_track:  # one animation per track name (face, armature, other meshes), not per action
         options = {"export_merge_animation": "NLA_TRACK", "export_anim_single_armature": False}
     try:
         for h in held:
             h.clear()
         tracks = {}
         for i, (name, action) in enumerate(clips):
-            if armature is None:  # merged by action: the animation is named after it
+            if not by_track:  # merged by action: the animation is named after it
                 held[0].play(TRACK_PREFIX + name, name, action)
                 names[action.name] = name
             else:  # merged by track name (numbered: a line id may not fit in a track's name)
@@ -101,8 +107,13 @@ def export_shape_key_clips(obj: bpy.types.Object, clips: list[tuple[str, bpy.typ
                 names[tracks[name]] = name
         for name, action in bone_clips if armature is not None else ():
             held[1].play(tracks[name], name, action)
+        for h, _mesh, mesh_clips in others:
+            for name, action in mesh_clips:
+                if name in tracks:
+                    h.play(tracks[name], name, action)
+        exported = {obj, armature, *(mesh for _h, mesh, _c in others)}
         for o, _ in selection:
-            o.select_set(o == obj or o == armature)
+            o.select_set(o in exported)
         bpy.context.view_layer.objects.active = obj
         bpy.ops.export_scene.gltf(filepath=filepath, export_format="GLB", use_selection=True,
                                   export_animations=True, export_animation_mode="ACTIONS",

@@ -123,6 +123,36 @@ def test_bake_and_gltf_one_clip_per_line(two_faces, capsys, tmp_path):
     assert all(s.mute for s in strips("Anna"))  # as speech.bake leaves them; the export put them back
 
 
+def test_gltf_clips_carry_the_characters_other_meshes(capsys, tmp_path):
+    """A face split in meshes under one armature (head, teeth): each clip holds every mesh's weights."""
+    from expressive_speech.core import load_rig
+    from faces import make_mesh
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+    bpy.context.scene.collection.objects.link(arm)
+    make_mesh("Teeth", ["jawOpen", "mouthClose"], arm, active=False)
+    make_mesh("Body", [], arm, active=False)  # no shape keys: not a follower
+    make_mesh("Head", load_rig("arkit").wanted(), arm)
+    rows = [{"id": "l1", "character": "Head", "text": "<happy>Open wide"},
+            {"id": "l2", "character": "Head", "text": "Aha"}]
+    folder = tmp_path / "gltf"
+    rc, _out, err = speak(capsys, "--batch", manifest(tmp_path, rows), "--silent", "--export-gltf", folder)
+    assert rc == 0, err
+    doc = api.read_glb_json(str(folder / "Head.glb"))
+    assert sorted(a["name"] for a in doc["animations"]) == ["l1", "l2"]
+    names = [n["name"] for n in doc["nodes"]]
+    assert "Teeth" in names and "Body" not in names
+    for anim in doc["animations"]:
+        weighted = {names[c["target"]["node"]] for c in anim["channels"] if c["target"]["path"] == "weights"}
+        assert weighted == {"Head", "Teeth"}, anim["name"]
+    teeth = next(n for n in doc["nodes"] if n["name"] == "Teeth")
+    assert doc["meshes"][teeth["mesh"]]["extras"]["targetNames"] == ["jawOpen", "mouthClose"]
+    # the export put every mesh's NLA back as it was: one strip per line on the teeth, none muted
+    ad = bpy.data.objects["Teeth"].data.shape_keys.animation_data
+    assert ad.action is None and sorted(s.mute for t in ad.nla_tracks for s in t.strips) == [False, False]
+
+
 def test_dry_run_validates_only(two_faces, capsys, tmp_path):
     rc, stdout, err = speak(capsys, "--batch", manifest(tmp_path, ROWS), "--dry-run")
     assert rc == 0, err
