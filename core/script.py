@@ -10,6 +10,9 @@ from dataclasses import dataclass, field
 
 from .errors import TagError
 
+# One line's words at most (~5 hours of speech): a longer text would take minutes and gigabytes as one line
+# (its audio alone 600 MB an hour in Blender's sound strip); a script that long is many lines (a batch manifest).
+MAX_WORDS = 50_000
 EMOTIONS = ("happy", "sad", "angry", "surprised", "disgusted", "fearful", "neutral")
 
 _TAG_BODY = re.compile(r"\s*([A-Za-z_]+)\s*(?:\*\s*([^>]*?)\s*)?$")
@@ -116,6 +119,10 @@ def parse(source: str) -> Script:
     if not spans:
         where = len(source)
         raise TagError("empty text: nothing to speak" + (" (only tags)" if tags else ""), max(where - 1, 0), source)
+    if len(spans) > MAX_WORDS:
+        raise TagError(f"the text has {len(spans)} words; one line takes at most {MAX_WORDS} (about 5 hours of "
+                       "speech): split it into lines (python -m expressive_speech batch, or speak --batch)",
+                       offsets[spans[MAX_WORDS][0]], source)
     words: list[Word] = []
     emotion, weight = "neutral", 0.0
     t = 0

@@ -87,3 +87,14 @@ def test_a_single_bracket_error_names_the_escape():
         parse("I <3 you")
     with pytest.raises(TagError, match="'>>' for a literal '>'"):
         parse("3 > 2")
+
+
+def test_a_script_too_long_for_one_line_says_where_to_split():
+    from expressive_speech.core.script import MAX_WORDS
+
+    assert len(parse("la " * MAX_WORDS).words) == MAX_WORDS
+    text = "<happy>" + "la " * (MAX_WORDS + 10)
+    with pytest.raises(TagError) as err:
+        parse(text)
+    assert f"{MAX_WORDS + 10} words" in str(err.value) and "batch" in str(err.value)
+    assert err.value.position == len("<happy>") + 3 * MAX_WORDS  # the first word past the limit
