@@ -25,13 +25,18 @@ ONSET_REACH = 0.06
 # … and speech before a silence ends where the energy falls below END_FALL of the way (first pass: ~20 ms late)
 END_FALL = 0.5
 END_REACH = 0.1
-# s added to a boundary between phones of these classes (previous, next): where PocketSphinx's boundaries sit
-# against hand labels, the median on the six tuning speakers of the human set (the check speakers untouched)
+# s added to a boundary between phones of these classes (previous, next): where the first pass's boundaries sit
+# against hand labels, fitted on the six tuning speakers of the human set (the check speakers untouched): the
+# median offset per class pair, then each pair with ≥ 10 boundaries moved by the shift (2.5 ms grid) that puts the
+# most of them within 20 ms, where that gains ≥ 1.5 boundaries. l, r, w and y are classes of their own (into r a
+# vowel ends 10 ms earlier, into l 5 ms later; y's glide into its vowel runs 23 ms past the first pass's boundary)
 TRANSITION_OFFSET = {
-    ("vowel", "fric"): 0.0050, ("stop", "vowel"): 0.0053, ("stop", "fric"): 0.0032, ("nasal", "stop"): -0.0075,
-    ("stop", "liquid"): 0.0066, ("liquid", "vowel"): -0.0062, ("glide", "vowel"): -0.0106,
-    ("vowel", "vowel"): -0.0039, ("vowel", "nasal"): 0.0045, ("nasal", "vowel"): -0.0051,
-    ("nasal", "fric"): 0.0054, ("liquid", "stop"): -0.0075,
+    ("vowel", "fric"): 0.0050, ("stop", "vowel"): 0.0053, ("stop", "fric"): 0.0032, ("nasal", "stop"): -0.0125,
+    ("stop", "l"): 0.0066, ("stop", "r"): 0.0066, ("l", "vowel"): -0.0062, ("r", "vowel"): -0.0062,
+    ("w", "vowel"): -0.0106, ("y", "vowel"): -0.0231, ("vowel", "vowel"): -0.0039, ("vowel", "nasal"): 0.0045,
+    ("nasal", "vowel"): -0.0101, ("nasal", "fric"): 0.0054, ("l", "stop"): -0.0075, ("r", "stop"): -0.0075,
+    ("vowel", "l"): 0.0050, ("vowel", "r"): -0.0100, ("fric", "fric"): -0.0075, ("fric", "w"): 0.0125,
+    ("stop", "nasal"): 0.0075, ("stop", "stop"): 0.0175,
 }
 # a boundary then moves to the largest cepstral change nearby, weighed by a Gaussian of SNAP_SIGMA around it
 SNAP_SIGMA = 0.012
@@ -40,7 +45,7 @@ SNAP_SPAN = 4           # frames each side of a boundary whose mean cepstra are 
 
 CLASSES = {c: frozenset(p.split()) for c, p in {
     "vowel": "aa ae ah ao aw ax ay eh er ey ih ix iy ow oy uh uw", "stop": "b d g k p t dx", "affr": "ch jh",
-    "fric": "dh f hh s sh th v z zh", "nasal": "m n ng", "liquid": "l r", "glide": "w y"}.items()}
+    "fric": "dh f hh s sh th v z zh", "nasal": "m n ng", "l": "l", "r": "r", "w": "w", "y": "y"}.items()}
 _CLASS = {p: c for c, ps in CLASSES.items() for p in ps}
 
 

@@ -35,7 +35,7 @@ def test_a_boundary_between_phones_moves_to_the_spectral_change_nearby(start):
     low = np.convolve(noise, np.ones(16) / 4, "same")    # a dull sound, then a hiss from 0.3 s
     high = np.diff(noise, prepend=0.0)
     x = np.where(np.arange(noise.size) < int(0.3 * SR), low, high).astype(np.float32)
-    assert ("liquid", "liquid") not in fine.TRANSITION_OFFSET
+    assert ("l", "r") not in fine.TRANSITION_OFFSET
     segs = [Segment("l", 0.0, start, 0), Segment("r", start, 0.6, 0)]
     out = fine.refine_boundaries(segs, fine.fine_frames(x, SR))
     assert out[1].start == pytest.approx(0.3, abs=0.006)
