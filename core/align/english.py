@@ -59,7 +59,8 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
            fine: bool = True) -> list[Segment]:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
     frames, each boundary within the resegmenter's band of the model's; then boundaries on a 2.5 ms hop
-    (core/align/fine.py: speech onsets and ends at silences, per-transition offsets, spectral change)."""
+    (core/align/fine.py: speech onsets and ends at silences, per-transition offsets; between two phones the
+    best of the candidates within 30 ms by core/align/placement.py)."""
     from .features import FRAME, features
     from .resegment import resegment
 
@@ -72,6 +73,7 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
     if fine and len(segs) > 1:
         from .fine import fine_frames, refine_boundaries
+        from .placement import place
 
-        segs = refine_boundaries(segs, fine_frames(samples, sample_rate))
+        segs = refine_boundaries(segs, fine_frames(samples, sample_rate), place)
     return segs

@@ -4,7 +4,7 @@ energy, per-transition offsets, and the largest spectral change near each bounda
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -15,6 +15,7 @@ HOP = 40                # 2.5 ms
 WIN = 256               # 16 ms: short enough to place a change within a few ms
 NFFT = 256
 N_MELS, N_CEPS = 24, 13
+BANDS = ((0, 6), (6, 14), (14, 24))   # mel bands of FineFrames.bands: low, mid, high
 MIN_PHONE = 0.01        # s: no boundary moves closer than this to its phone's other end
 
 # Speech after a silence starts where the energy climbs ONSET_RISE of the way from the silence's floor to the
@@ -51,10 +52,12 @@ _CLASS = {p: c for c, ps in CLASSES.items() for p in ps}
 
 @dataclass(frozen=True)
 class FineFrames:
-    """Per 2.5 ms frame: normalised cepstra and energy in dB; frame k is centred at ``k * HOP + WIN / 2``."""
+    """Per 2.5 ms frame: normalised cepstra, energy in dB and the log energy of three bands (below ~800 Hz,
+    ~800–2700 Hz, above); frame k is centred at ``k * HOP + WIN / 2``."""
 
     ceps: np.ndarray
     energy: np.ndarray
+    bands: np.ndarray | None = None
 
     def time(self, k) -> np.ndarray:
         return (np.asarray(k) * HOP + WIN / 2) / RATE
@@ -91,20 +94,23 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP] * _WINDOW
     power = np.abs(np.fft.rfft(frames, NFFT)) ** 2
     energy = 10.0 * np.log10(power.mean(axis=1) + 1e-10)
-    ceps = np.log(power @ _BANK.T + 1e-8) @ _DCT.T
+    logmel = np.log(power @ _BANK.T + 1e-8)
+    ceps = logmel @ _DCT.T
     ceps = (ceps - ceps.mean(axis=0)) / (ceps.std(axis=0) + 1e-6)
-    return FineFrames(ceps.astype(np.float32), energy.astype(np.float32))
+    bands = np.stack([logmel[:, a:b].mean(axis=1) for a, b in BANDS], axis=1)
+    return FineFrames(ceps.astype(np.float32), energy.astype(np.float32), bands.astype(np.float32))
 
 
-def refine_boundaries(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
-    """The whole refinement in order: onsets after silences, transition offsets, spectral snap, ends before
-    silences. Labels, words and the number of segments stay as they are."""
+def refine_boundaries(segs: Sequence[Segment], ff: FineFrames, snap: Callable | None = None) -> list[Segment]:
+    """The whole refinement in order: onsets after silences, transition offsets, boundaries between phones
+    placed by ``snap`` (default: the spectral snap), ends before silences. Labels, words and the number of
+    segments stay as they are."""
     starts = np.array([s.start for s in segs], np.float64)
     labels = [s.phone for s in segs]
     ends_at = segs[-1].end if segs else 0.0
     starts = speech_onsets(labels, starts, ends_at, ff)
     starts = transition_offsets(labels, starts, ends_at)
-    starts = spectral_snap(labels, starts, ends_at, ff)
+    starts = (snap or spectral_snap)(labels, starts, ends_at, ff)
     starts = speech_ends(labels, starts, ends_at, ff)
     ends = np.append(starts[1:], ends_at)
     return [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, starts, ends)]

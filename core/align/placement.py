@@ -1,0 +1,144 @@
+"""Phone boundaries placed by a linear scorer over candidate times near the first pass's: how far the candidate
+is from it and how the spectrum, the energy and three band energies change there, weighed per kind of transition
+(weights fitted on the tuning speakers of the human set, tests/eval/human.py)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .fine import MIN_PHONE, FineFrames
+
+REACH = 12              # candidates each side, 2.5 ms apart (±30 ms)
+SCALE = 0.02            # s: the unit of a candidate's distance
+VOWELS = frozenset("aa ae ah ao aw ax ay eh er ey ih ix iy ow oy uh uw".split())
+APPROXIMANTS = frozenset("l r w y".split())
+NASALS = frozenset("m n ng".split())
+SONORANT = VOWELS | APPROXIMANTS | NASALS
+GROUPS = ("vowel-vowel", "vowel-approximant", "approximant-vowel", "vowel-nasal", "sonorant-sonorant",
+          "sonorant-obstruent", "obstruent-sonorant", "obstruent-obstruent")
+FEATURES = ("d", "d2", "change2", "change4", "change8", "change16", "energy2", "energy4", "energy8", "abs_energy4",
+            "low4", "mid4", "high4", "tilt4", "low8", "mid8", "high8", "tilt8", "sides4", "sides8")
+
+
+def group(prev: str, nxt: str) -> int:
+    """The kind of transition, an index into GROUPS (vowel-nasal: either way round)."""
+    if prev in VOWELS and nxt in VOWELS:
+        return 0
+    if prev in VOWELS and nxt in APPROXIMANTS:
+        return 1
+    if prev in APPROXIMANTS and nxt in VOWELS:
+        return 2
+    if (prev in VOWELS and nxt in NASALS) or (prev in NASALS and nxt in VOWELS):
+        return 3
+    if prev in SONORANT:
+        return 4 if nxt in SONORANT else 5
+    return 6 if nxt in SONORANT else 7
+
+
+def _change(c: np.ndarray, w: int) -> np.ndarray:
+    """Per frame k: the distance between the means of the ``w`` frames after k and the ``w`` before."""
+    n = c.shape[0]
+    out = np.zeros(n)
+    if n <= 2 * w + 1:
+        return out
+    cs = np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
+    k = np.arange(w, n - w - 1)
+    out[k] = np.linalg.norm((cs[k + 1 + w] - cs[k + 1]) - (cs[k] - cs[k - w]), axis=1) / w
+    return out
+
+
+def _delta(x: np.ndarray, w: int) -> np.ndarray:
+    """Per frame k: x[k + w] - x[k - w] (0 near the ends)."""
+    out = np.zeros(x.size)
+    if x.size > 2 * w:
+        out[w:-w] = x[2 * w:] - x[:-2 * w]
+    return out
+
+
+def frame_features(ff: FineFrames) -> np.ndarray:
+    """Per 2.5 ms frame the acoustic features (FEATURES without the two distance terms), each scaled by its
+    median absolute value over the line."""
+    bands = ff.bands if ff.bands is not None else np.zeros((ff.energy.size, 3), np.float32)
+    e = ff.energy.astype(np.float64) / 10.0
+    tilt = bands[:, 2].astype(np.float64) - bands[:, 0]
+    b = [bands[:, j].astype(np.float64) for j in range(3)] + [tilt]
+    cols = [_change(ff.ceps, 2), _change(ff.ceps, 4), _change(ff.ceps, 8), _change(ff.ceps, 16), _delta(e, 2),
+            _delta(e, 4), _delta(e, 8), np.abs(_delta(e, 4))] + [_delta(x, 4) for x in b] + [_delta(x, 8) for x in b]
+    x = np.stack(cols, axis=1)
+    return x / (np.median(np.abs(x), axis=0) + 1e-6)
+
+
+def _core(ff: FineFrames, a: float, b: float) -> np.ndarray:
+    """Mean cepstrum of the middle half of the span a..b (s)."""
+    k0, k1 = ff.frame(a + 0.25 * (b - a)), ff.frame(a + 0.75 * (b - a)) + 1
+    k0, k1 = max(k0, 0), min(max(k1, k0 + 1), ff.ceps.shape[0])
+    return ff.ceps[k0:k1].mean(axis=0) if k1 > k0 else np.zeros(ff.ceps.shape[1])
+
+
+def sides(ff: FineFrames, ks: np.ndarray, left: tuple[float, float], right: tuple[float, float],
+          w: int) -> np.ndarray:
+    """Per candidate frame: how much the ``w`` frames before it sound like the middle of the phone on the left
+    and the ``w`` after like the one on the right (differences of cepstral distances)."""
+    a, b = _core(ff, *left), _core(ff, *right)
+    n = ff.ceps.shape[0]
+    lo, hi = max(int(ks.min()) - w, 0), min(int(ks.max()) + w, n)
+    c = ff.ceps[lo:hi]
+    side = np.linalg.norm(c - a, axis=1) - np.linalg.norm(c - b, axis=1)   # > 0: more like the right
+    cs = np.concatenate(([0.0], np.cumsum(side)))
+    k = ks - lo
+    before = (cs[np.clip(k, 0, side.size)] - cs[np.clip(k - w, 0, side.size)]) / w
+    after = (cs[np.clip(k + w, 0, side.size)] - cs[np.clip(k, 0, side.size)]) / w
+    return (after - before) / (np.linalg.norm(a - b) + 1e-6)
+
+
+def candidates(feats: np.ndarray, ff: FineFrames, t: float, left: tuple[float, float],
+               right: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate times within REACH frames of ``t`` (inside the audio) and their feature rows; ``left`` and
+    ``right`` are the spans of the phones either side."""
+    k0 = ff.frame(t)
+    ks = np.arange(k0 - REACH, k0 + REACH + 1)
+    ks = ks[(ks >= 0) & (ks < feats.shape[0])]
+    ts = ff.time(ks)
+    d = (ts - t) / SCALE
+    return ts, np.column_stack([d, d * d, feats[ks], sides(ff, ks, left, right, 4), sides(ff, ks, left, right, 8)])
+
+
+# weights per GROUPS row, per FEATURES column: a softmax over each boundary's candidates fitted to put the hand
+# label's nearest candidate first (L2 0.01), on the tuning speakers of the human set only. Within 20 ms of the
+# boundaries this stage moves: 81.5 % left where they were, 83.6 % leaving one tuning speaker out in turn,
+# 85.3 % on the check speakers (82.6 % left alone); the spectral snap it replaces reached 82.4 / 84.2 % overall
+WEIGHTS = np.array([
+    (0.053, -0.182, 0.100, 0.110, 0.070, 0.042, -0.089, 0.078, 0.079, 0.101, 0.061, 0.109, 0.107, 0.077, -0.022, 0.117, 0.097, 0.152, 0.055, 0.075),
+    (-0.039, -0.179, 0.028, 0.114, 0.136, 0.027, -0.005, -0.082, -0.073, 0.063, 0.081, -0.229, 0.093, -0.089, 0.123, -0.096, 0.011, -0.164, 0.102, 0.138),
+    (0.090, -0.371, 0.051, 0.108, 0.074, 0.072, 0.228, 0.110, -0.002, -0.152, -0.153, 0.181, 0.055, 0.057, -0.186, 0.011, 0.143, 0.188, 0.103, 0.185),
+    (-0.060, -0.410, 0.302, 0.284, 0.192, 0.104, -0.098, 0.130, -0.152, 0.582, 0.050, 0.012, -0.097, -0.016, -0.043, 0.091, -0.057, 0.093, 0.252, 0.279),
+    (-0.056, -0.245, 0.131, 0.135, 0.091, 0.063, -0.107, 0.072, -0.048, 0.326, -0.034, 0.148, 0.031, 0.062, 0.017, -0.139, 0.009, -0.019, 0.119, 0.129),
+    (-0.229, -0.455, 0.131, 0.152, 0.226, 0.219, -0.002, 0.120, -0.260, 0.230, -0.146, -0.205, 0.055, 0.080, -0.036, -0.065, 0.167, 0.046, 0.075, 0.242),
+    (0.411, -0.489, -0.203, 0.103, 0.212, 0.164, 0.094, 0.127, 0.221, 0.082, 0.000, 0.160, -0.173, -0.177, 0.012, -0.120, 0.058, -0.212, 0.304, 0.226),
+    (0.085, -0.366, -0.096, 0.049, 0.043, 0.081, -0.009, 0.039, 0.075, 0.461, 0.063, -0.177, -0.048, 0.001, 0.050, -0.174, -0.024, 0.048, 0.090, 0.111)
+])
+
+
+def place(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineFrames,
+          weights: np.ndarray | None = None) -> np.ndarray:
+    """Each boundary between two phones (not silence) moved to its best-scoring candidate, MIN_PHONE inside both
+    neighbours."""
+    w = WEIGHTS if weights is None else weights
+    out = np.array(starts, np.float64)
+    if ff.energy.size < 2 * REACH:
+        return out
+    feats = frame_features(ff)
+    for i in range(1, len(labels)):
+        if labels[i] == "sil" or labels[i - 1] == "sil":
+            continue
+        lo_t, hi_t = out[i - 1] + MIN_PHONE, (out[i + 1] if i + 1 < out.size else end) - MIN_PHONE
+        ts, x = candidates(feats, ff, out[i], (out[i - 1], out[i]), (out[i], hi_t + MIN_PHONE))
+        ok = (ts >= lo_t) & (ts <= hi_t)
+        if not ok.any():
+            continue
+        score = x @ w[group(labels[i - 1], labels[i])]
+        score[~ok] = -np.inf
+        out[i] = float(ts[int(np.argmax(score))])
+    return out
