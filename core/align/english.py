@@ -60,7 +60,8 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
     frames, each boundary within the resegmenter's band of the model's; then boundaries on a 2.5 ms hop
     (core/align/fine.py: speech onsets and ends at silences, per-transition offsets; between two phones the
-    best of the candidates within 30 ms by core/align/placement.py)."""
+    best of the candidates within 30 ms by core/align/placement.py); short schwas that sound like the speaker's
+    front vowels become ``ih`` (core/align/reduced.py)."""
     from .features import FRAME, features
     from .resegment import resegment
 
@@ -74,6 +75,8 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     if fine and len(segs) > 1:
         from .fine import fine_frames, refine_boundaries
         from .placement import place
+        from .reduced import choose
 
-        segs = refine_boundaries(segs, fine_frames(samples, sample_rate), place)
+        ff = fine_frames(samples, sample_rate)
+        segs = choose(refine_boundaries(segs, ff, place), ff)
     return segs
