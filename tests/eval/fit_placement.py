@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     phoneset = load_phoneset()
     d = pack([b for u in human.utterances("tune") for b in boundaries(u, phoneset)])
-    print(f"{d['group'].size} boundaries; within 20 ms left in place: {np.mean(np.abs(d['t0'] - d['gold']) <= 0.02):.4f}")
+    left = np.mean(np.abs(d["t0"] - d["gold"]) <= human.NEAR)
+    print(f"{d['group'].size} boundaries; within 20 ms left in place: {left:.4f}")
     held = []
     for sp in human.TUNE_SPEAKERS:
         w = fit({k: v[d["speaker"] != sp] for k, v in d.items()}, args.l2, args.iterations)
@@ -112,7 +113,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"leaving one tuning speaker out: {sum(held) / d['group'].size:.4f}")
     w = fit(d, args.l2, args.iterations)
     print(f"fitted on all six: {within20(w, d):.4f}\nWEIGHTS = np.array([")
-    print(",\n".join("    (" + ", ".join(f"{v:.3f}" for v in row) + ")" for row in w) + ",\n])")
+    for row in w:
+        head, tail = (", ".join(f"{v:.3f}" for v in part) for part in (row[:10], row[10:]))
+        print(f"    ({head},\n     {tail}),")
+    print("])")
     return 0
 
 
