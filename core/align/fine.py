@@ -4,7 +4,7 @@ energy, per-transition offsets, and the largest spectral change near each bounda
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -15,6 +15,7 @@ HOP = 40                # 2.5 ms
 WIN = 256               # 16 ms: short enough to place a change within a few ms
 NFFT = 256
 N_MELS, N_CEPS = 24, 13
+BANDS = ((0, 6), (6, 14), (14, 24))   # mel bands of FineFrames.bands: low, mid, high
 MIN_PHONE = 0.01        # s: no boundary moves closer than this to its phone's other end
 
 # Speech after a silence starts where the energy climbs ONSET_RISE of the way from the silence's floor to the
@@ -25,13 +26,18 @@ ONSET_REACH = 0.06
 # … and speech before a silence ends where the energy falls below END_FALL of the way (first pass: ~20 ms late)
 END_FALL = 0.5
 END_REACH = 0.1
-# s added to a boundary between phones of these classes (previous, next): where PocketSphinx's boundaries sit
-# against hand labels, the median on the six tuning speakers of the human set (the check speakers untouched)
+# s added to a boundary between phones of these classes (previous, next): where the first pass's boundaries sit
+# against hand labels, fitted on the six tuning speakers of the human set (the check speakers untouched): the
+# median offset per class pair, then each pair with ≥ 10 boundaries moved by the shift (2.5 ms grid) that puts the
+# most of them within 20 ms, where that gains ≥ 1.5 boundaries. l, r, w and y are classes of their own (into r a
+# vowel ends 10 ms earlier, into l 5 ms later; y's glide into its vowel runs 23 ms past the first pass's boundary)
 TRANSITION_OFFSET = {
-    ("vowel", "fric"): 0.0050, ("stop", "vowel"): 0.0053, ("stop", "fric"): 0.0032, ("nasal", "stop"): -0.0075,
-    ("stop", "liquid"): 0.0066, ("liquid", "vowel"): -0.0062, ("glide", "vowel"): -0.0106,
-    ("vowel", "vowel"): -0.0039, ("vowel", "nasal"): 0.0045, ("nasal", "vowel"): -0.0051,
-    ("nasal", "fric"): 0.0054, ("liquid", "stop"): -0.0075,
+    ("vowel", "fric"): 0.0050, ("stop", "vowel"): 0.0053, ("stop", "fric"): 0.0032, ("nasal", "stop"): -0.0125,
+    ("stop", "l"): 0.0066, ("stop", "r"): 0.0066, ("l", "vowel"): -0.0062, ("r", "vowel"): -0.0062,
+    ("w", "vowel"): -0.0106, ("y", "vowel"): -0.0231, ("vowel", "vowel"): -0.0039, ("vowel", "nasal"): 0.0045,
+    ("nasal", "vowel"): -0.0101, ("nasal", "fric"): 0.0054, ("l", "stop"): -0.0075, ("r", "stop"): -0.0075,
+    ("vowel", "l"): 0.0050, ("vowel", "r"): -0.0100, ("fric", "fric"): -0.0075, ("fric", "w"): 0.0125,
+    ("stop", "nasal"): 0.0075, ("stop", "stop"): 0.0175,
 }
 # a boundary then moves to the largest cepstral change nearby, weighed by a Gaussian of SNAP_SIGMA around it
 SNAP_SIGMA = 0.012
@@ -40,16 +46,18 @@ SNAP_SPAN = 4           # frames each side of a boundary whose mean cepstra are 
 
 CLASSES = {c: frozenset(p.split()) for c, p in {
     "vowel": "aa ae ah ao aw ax ay eh er ey ih ix iy ow oy uh uw", "stop": "b d g k p t dx", "affr": "ch jh",
-    "fric": "dh f hh s sh th v z zh", "nasal": "m n ng", "liquid": "l r", "glide": "w y"}.items()}
+    "fric": "dh f hh s sh th v z zh", "nasal": "m n ng", "l": "l", "r": "r", "w": "w", "y": "y"}.items()}
 _CLASS = {p: c for c, ps in CLASSES.items() for p in ps}
 
 
 @dataclass(frozen=True)
 class FineFrames:
-    """Per 2.5 ms frame: normalised cepstra and energy in dB; frame k is centred at ``k * HOP + WIN / 2``."""
+    """Per 2.5 ms frame: normalised cepstra, energy in dB and the log energy of three bands (below ~800 Hz,
+    ~800–2700 Hz, above); frame k is centred at ``k * HOP + WIN / 2``."""
 
     ceps: np.ndarray
     energy: np.ndarray
+    bands: np.ndarray | None = None
 
     def time(self, k) -> np.ndarray:
         return (np.asarray(k) * HOP + WIN / 2) / RATE
@@ -86,20 +94,23 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP] * _WINDOW
     power = np.abs(np.fft.rfft(frames, NFFT)) ** 2
     energy = 10.0 * np.log10(power.mean(axis=1) + 1e-10)
-    ceps = np.log(power @ _BANK.T + 1e-8) @ _DCT.T
+    logmel = np.log(power @ _BANK.T + 1e-8)
+    ceps = logmel @ _DCT.T
     ceps = (ceps - ceps.mean(axis=0)) / (ceps.std(axis=0) + 1e-6)
-    return FineFrames(ceps.astype(np.float32), energy.astype(np.float32))
+    bands = np.stack([logmel[:, a:b].mean(axis=1) for a, b in BANDS], axis=1)
+    return FineFrames(ceps.astype(np.float32), energy.astype(np.float32), bands.astype(np.float32))
 
 
-def refine_boundaries(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
-    """The whole refinement in order: onsets after silences, transition offsets, spectral snap, ends before
-    silences. Labels, words and the number of segments stay as they are."""
+def refine_boundaries(segs: Sequence[Segment], ff: FineFrames, snap: Callable | None = None) -> list[Segment]:
+    """The whole refinement in order: onsets after silences, transition offsets, boundaries between phones
+    placed by ``snap`` (default: the spectral snap), ends before silences. Labels, words and the number of
+    segments stay as they are."""
     starts = np.array([s.start for s in segs], np.float64)
     labels = [s.phone for s in segs]
     ends_at = segs[-1].end if segs else 0.0
     starts = speech_onsets(labels, starts, ends_at, ff)
     starts = transition_offsets(labels, starts, ends_at)
-    starts = spectral_snap(labels, starts, ends_at, ff)
+    starts = (snap or spectral_snap)(labels, starts, ends_at, ff)
     starts = speech_ends(labels, starts, ends_at, ff)
     ends = np.append(starts[1:], ends_at)
     return [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, starts, ends)]
