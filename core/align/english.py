@@ -8,7 +8,8 @@ from ..errors import AudioError, SpeechError
 from ..phonemes import PhoneSet
 from ..script import Script
 from .confidence import line_warnings, word_confidence
-from .sphinx import Segment, first_pass
+from .features import resample
+from .sphinx import RATE, Segment, first_pass
 
 # s: longer recordings keep the eSpeak-reference aligner (chunked, measured at ≥ 50× real time and < 1 GB for an
 # hour); PocketSphinx aligns a file in one piece, not yet measured beyond a few minutes
@@ -40,10 +41,12 @@ def align_english(samples: np.ndarray, sample_rate: int, script: Script, phonese
         raise SpeechError(f"the transcript {script.text!r} has no words to align (only punctuation or spaces)")
     if duration > MAX_SECONDS:
         return None
-    result = first_pass(samples, sample_rate, script, phoneset)
+    # the decoder and both refinements read 16 kHz: resampled once here, not by each of them
+    x16, rate = (samples, sample_rate) if sample_rate == RATE else (resample(samples, sample_rate, RATE), RATE)
+    result = first_pass(x16, rate, script, phoneset, duration=duration)
     if result is None:
         return None
-    segs = refine(samples, sample_rate, result.segments)
+    segs = refine(x16, rate, result.segments)
     ipa = _ipa_of(phoneset)
     phones = tuple(Phone(s.phone, "" if s.phone == "sil" else ipa.get(s.phone, s.phone), float(s.start),
                          float(s.end), s.word, None) for s in segs)

@@ -222,17 +222,19 @@ def _run(dec, data: bytes) -> None:
 
 
 def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: PhoneSet,
-               variants: dict[str, list[tuple[str, ...]]] | None = None
+               variants: dict[str, list[tuple[str, ...]]] | None = None, duration: float | None = None
                ) -> FirstPass | None:
     """PocketSphinx's forced alignment of the script's words over the whole audio. None when the decoder finds
     no path (a transcript with more to say than the audio holds, or nothing like it).
 
-    ``variants``: pronunciations to offer for a token instead of the dictionary's (and their reductions)."""
+    ``variants``: pronunciations to offer for a token instead of the dictionary's (and their reductions);
+    ``duration``: of the original audio when ``samples`` is a resampled copy (segments end there)."""
     toks = tokens(script)
     if not toks:
         return None
     data = pcm16(samples, sample_rate, PAD)
-    duration = np.asarray(samples).size / sample_rate
+    if duration is None:
+        duration = np.asarray(samples).size / sample_rate
     with _lock:
         dec = _decoder()
         names = []
