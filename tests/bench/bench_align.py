@@ -100,19 +100,22 @@ def bench_line(rules: RuleBook) -> None:
     t2 = time.perf_counter()
     align_recording(script, rules.phoneset, take.samples, take.sample_rate, language="en-us")
     t3 = time.perf_counter()
-    best = float("inf")
+    best = cpu = float("inf")
     for _ in range(5):
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         align_recording(script, rules.phoneset, take.samples, take.sample_rate, language="en-us")
         best = min(best, time.perf_counter() - a)
-    fp = float("inf")
+        cpu = min(cpu, time.process_time() - c)
+    fp = fp_cpu = float("inf")
     for _ in range(3):
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         sphinx.first_pass(take.samples, take.sample_rate, script, rules.phoneset)
         fp = min(fp, time.perf_counter() - a)
+        fp_cpu = min(fp_cpu, time.process_time() - c)
+    # CPU time beside the wall time: on a shared machine the wall time varies ~1.5× with the other load
     print(f"{take.duration:.1f} s English line: start-up CMUdict {t1 - t0:.3f} s, PocketSphinx model {t2 - t1:.3f} s, "
-          f"first alignment {t3 - t2:.3f} s; warm {best:.3f} s (of which PocketSphinx's two passes {fp:.3f} s) "
-          f"→ {take.duration / best:.0f} × real time")
+          f"first alignment {t3 - t2:.3f} s; warm {best:.3f} s (of which PocketSphinx {fp:.3f} s) "
+          f"→ {take.duration / best:.0f} × real time; CPU warm {cpu:.3f} s (PocketSphinx {fp_cpu:.3f} s)")
 
 
 def main(argv: list[str] | None = None) -> int:
