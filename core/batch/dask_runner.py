@@ -11,6 +11,8 @@ class DaskPool:
     """Submits each job as one task keyed by line id and input hash; a task lost with its worker is re-run by the
     scheduler elsewhere (Dask's ``allowed-failures``), and only the client writes files."""
 
+    local = False  # workers share no filesystem with the client: each result carries its files' bytes back
+
     def __init__(self, address: str, timeout: float = 10.0):
         try:
             from distributed import Client

@@ -1,7 +1,9 @@
-"""One manifest line → its output files as bytes: a pure function of the job, run in any process or machine.
+"""One manifest line → its output files: a pure function of the job, run in any process or machine.
 
 A `Job` carries everything the line needs (text, settings, the audio/timing/rule/rig files' bytes), so a worker
-needs no shared filesystem; its `Result` carries the files back for the client to write.
+needs no shared filesystem. A job with a ``folder`` (local workers: the client's own filesystem) has its worker write
+the files there itself, atomically, stamp last, and send back only the report's facts; without one (Dask) the
+`Result` carries the files' bytes back for the client to write.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class Job:
     rig: tuple[str, bytes] | None = None        # a rig .toml from the manifest's folder
     rules: tuple[tuple[str, bytes], ...] = ()   # override rule files
     exports: tuple[str, ...] = ()
+    folder: str | None = None                   # write the outputs here (DIR/<id>); None: carry them back
 
 
 @dataclass(frozen=True)
@@ -41,15 +44,17 @@ class Result:
 
     id: str
     status: str
-    files: tuple[tuple[str, bytes], ...] = ()
+    files: tuple[tuple[str, bytes], ...] = ()  # carried back (a job without a folder)
     duration: float = 0.0     # seconds of speech
     seconds: float = 0.0      # wall time of the work
     warnings: tuple[str, ...] = ()
     error: str | None = None
+    written: tuple[str, ...] = ()  # the names written into the line's folder
 
 
-def make_job(line: Line, config: BatchConfig, environment: str | None = None) -> Job:
-    """The job of one validated line: reads its files once (for the hash and for the worker)."""
+def make_job(line: Line, config: BatchConfig, environment: str | None = None, folder: Path | None = None) -> Job:
+    """The job of one validated line: reads its files once (for the hash and for the worker); with ``folder`` its
+    worker writes the outputs there."""
     settings = line_settings(line, config)
     audio = line.audio.read_bytes() if line.audio else None
     timings = line.timings.read_bytes() if line.timings else None
@@ -60,7 +65,8 @@ def make_job(line: Line, config: BatchConfig, environment: str | None = None) ->
     env = environment if environment is not None else environment_digest(config)
     return Job(line.id, line.lineno, line.text, settings, input_hash(line, settings, audio, timings, env),
                (line.audio.name, audio) if line.audio else None,
-               (line.timings.name, timings) if line.timings else None, rig, config.rule_files(), config.exports)
+               (line.timings.name, timings) if line.timings else None, rig, config.rule_files(), config.exports,
+               str(folder.absolute()) if folder is not None else None)
 
 
 # the bundled eSpeak engine is one per process and not re-entrant: a threaded worker (Dask) runs one line at a time
@@ -117,7 +123,25 @@ def run_job(job: Job) -> Result:
             result = Result(job.id, "failed", error=_clean(message, names, folder))
         finally:
             _empty(folder)
+    if job.folder is not None:
+        result = store(result, Path(job.folder), job.hash)
     return replace(result, seconds=round(time.perf_counter() - t0, 4))
+
+
+def store(result: Result, folder: Path, input_hash: str) -> Result:
+    """Write an ok line's files into its folder, stamped with ``input_hash`` (a failed line's folder is cleared);
+    returns the result without the bytes. A worker does it for a local job, the client for one that came back."""
+    from .outputs import clear, write_line
+
+    try:
+        if result.status == "ok":
+            write_line(folder, input_hash, result.files)
+            return replace(result, files=(), written=tuple(name for name, _ in result.files))
+        clear(folder)
+        return result
+    except OSError as exc:  # a full disk or a folder in the way fails this line, not the run
+        return replace(result, status="failed", files=(), written=(),
+                       error=f"cannot write {folder}: {exc.strerror or exc}")
 
 
 def _clean(text: str, names: dict[str, str], folder: Path) -> str:

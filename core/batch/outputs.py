@@ -56,9 +56,11 @@ def is_current(folder: Path, input_hash: str) -> bool:
 
 
 def clear(folder: Path) -> None:
-    """Remove the stamp, then the files it listed: a failed line leaves nothing stale behind."""
+    """Remove the stamp, then the files it listed and any temp file (a worker lost mid-write): a failed line leaves
+    nothing stale behind."""
     stamp = read_stamp(folder)
     (folder / STAMP).unlink(missing_ok=True)
+    remove_temp_files(folder)
     for name in {*OUTPUT_NAMES, *(stamp or {}).get("files", {})}:
         if "/" not in name and os.sep not in name:
             (folder / name).unlink(missing_ok=True)

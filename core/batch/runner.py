@@ -12,9 +12,9 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from .config import BatchConfig, environment_digest
-from .jobs import Job, Result, make_job, run_job
+from .jobs import Job, Result, make_job, run_job, store
 from .manifest import Line, read_lines
-from .outputs import clear, is_current, remove_temp_files, write_line
+from .outputs import is_current, remove_temp_files
 from .report import Report
 
 
@@ -22,6 +22,7 @@ class InlinePool:
     """``--jobs 1``: each line runs in this process when submitted."""
 
     workers = 1
+    local = True  # the lines' folders are written where they run
 
     def submit(self, job: Job) -> Future:
         future: Future = Future()
@@ -48,6 +49,8 @@ def _ready() -> None:
 
 class ProcessPool:
     """``--jobs N``: N worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
+
+    local = True  # each worker writes its lines' folders itself: only the report rows come back
 
     def __init__(self, workers: int):
         import multiprocessing
@@ -99,10 +102,11 @@ class ProcessPool:
 
 
 def _progress(total: int, enabled: bool):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the extension does not bundle tqdm: no bar, the final table still prints
-        enabled = False
+    if enabled:  # imported only for a bar: tqdm's import costs the client ~0.2 s CPU (importlib.metadata)
+        try:
+            from tqdm import tqdm
+        except ImportError:  # the extension does not bundle tqdm: no bar, the final table still prints
+            enabled = False
     if not enabled:
         class Quiet:
             def update(self, n: int = 1) -> None: ...
@@ -120,7 +124,7 @@ def _entry(line: Line, status: str, result: Result | None = None) -> dict:
         entry["start"] = line.start
     if result is not None:
         entry.update(duration=result.duration, seconds=result.seconds, warnings=list(result.warnings),
-                     error=result.error, files=[name for name, _ in result.files])
+                     error=result.error, files=list(result.written))
     return entry
 
 
@@ -146,6 +150,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     window = window or max(2, 4 * getattr(pool, "workers", 1))
     written: set[str] = set()
     duplicates = 0
+    local = getattr(pool, "local", False)  # else the files come back here to be written
 
     def finish() -> None:
         nonlocal duplicates
@@ -154,6 +159,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
             report.add(_entry(line, "skipped"))
             bar.update(1)
             return
+        stored = job is not None and job.folder is not None  # its worker wrote (or cleared) the folder
         while True:
             try:
                 result = future.result()
@@ -163,21 +169,15 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
                 if again is None:
                     message = " ".join(f"{type(exc).__name__}: {exc}".split())
                     result = Result(line.id, "failed", error=f"the worker running this line was lost ({message})")
+                    stored = False
                     break
                 future = again
         if line.id in written:  # never happens with unique ids and one future a line; guarded all the same
             duplicates += 1
             return
         written.add(line.id)
-        folder = out / line.id
-        try:
-            if result.status == "ok" and job is not None:
-                write_line(folder, job.hash, result.files)
-            else:
-                clear(folder)
-        except OSError as exc:  # a full disk or a folder in the way fails this line, not the run
-            result = Result(line.id, "failed", duration=result.duration, seconds=result.seconds,
-                            error=f"cannot write {folder}: {exc.strerror or exc}")
+        if not stored:  # the files came back (Dask), or the line failed here: this process writes or clears
+            result = store(result, out / line.id, job.hash if job is not None else "")
         report.add(_entry(line, result.status, result))
         bar.update(1)
         if report.counts["failed"]:
@@ -187,7 +187,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     try:
         for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
             try:
-                job = make_job(line, config, environment)
+                job = make_job(line, config, environment, out / line.id if local else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
                 lost: Future = Future()
                 lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))

@@ -293,3 +293,27 @@ def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
     assert proc.returncode == 0, stderr
     lines = json.loads((out / "report.json").read_text())["lines"]
     assert [e["id"] for e in lines] == [f"w{n:02d}" for n in range(16)] and {e["status"] for e in lines} == {"ok"}
+
+
+def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes(tmp_path):
+    from expressive_speech.core.batch.jobs import make_job, run_job
+    from expressive_speech.core.batch.manifest import Line
+
+    config = BatchConfig({"voice": "en-us"})
+    line = Line(2, "a", text="<happy>Hello there")
+    remote = run_job(make_job(line, config))                   # Dask: the bytes come back, nothing is written
+    assert remote.status == "ok" and remote.written == () and [n for n, _ in remote.files] == [
+        "animation.json", "speech.wav"]
+    local_job = make_job(line, config, folder=tmp_path / "a")
+    local = run_job(local_job)                                 # local: the worker writes the folder itself
+    assert local.status == "ok" and local.files == () and local.written == ("animation.json", "speech.wav")
+    assert {n: (tmp_path / "a" / n).read_bytes() for n in local.written} == dict(remote.files)
+    assert is_current(tmp_path / "a", local_job.hash) and local.duration == remote.duration > 0
+    (tmp_path / "a" / ".speech.wav.4242.tmp").write_bytes(b"RI")   # a worker lost mid-write before
+    bad = run_job(make_job(Line(2, "a", text="Hello", voice="vulcan"), config, folder=tmp_path / "a"))
+    assert bad.status == "failed" and "vulcan" in bad.error
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == []  # a failed line leaves nothing stale
+    (tmp_path / "b").write_text("a file where the folder goes")
+    blocked = run_job(make_job(line, config, folder=tmp_path / "b"))
+    assert blocked.status == "failed" and blocked.error.startswith(f"cannot write {tmp_path / 'b'}")
+    assert blocked.files == () and blocked.duration == remote.duration
