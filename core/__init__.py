@@ -36,9 +36,10 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     **{name: (".utterance", name) for name in ("Phone", "Utterance", "WordTiming")},
     # rigs
     **{name: (".rig", name) for name in (
-        "ABSTRACT_CHANNELS", "BLINK_SIDES", "DEFAULT_RIG", "RIGS_DIR", "RigMatch", "RigPreset", "available_rigs",
+        "ABSTRACT_CHANNELS", "BLINK_SIDES", "DEFAULT_RIG", "RigMatch", "RigPreset", "available_rigs",
         "detect_rig", "load_rig", "normalise_name", "rank_rigs", "rig_from_data")},
     "PRESETS_DIR": (".rulefile", "PRESETS_DIR"),
+    "RIGS_DIR": (".rulefile", "RIGS_DIR"),
     "RULES_DIR": (".rulefile", "RULES_DIR"),
     # voices, recordings and timing files
     "list_espeak_voices": (".speech.espeak", "list_voices"),
@@ -55,7 +56,7 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     "read_manifest": (".batch.manifest", "read_lines"),
     "validate_manifest": (".batch.manifest", "validate"),
     "BatchConfig": (".batch.config", "BatchConfig"),
-    "ManifestChecker": (".batch.config", "LineChecker"),
+    "ManifestChecker": (".batch.checks", "LineChecker"),
     "write_atomic": (".batch.outputs", "write_atomic"),
     # a cached utterance as text (live re-animation keeps it in the .blend)
     "dump_utterance": (".utterance_io", "dumps"),
@@ -101,10 +102,10 @@ if TYPE_CHECKING:  # static tools see the same names (not the batch ones: core.b
     from .prosody import ProsodyRules, load_prosody, prosody_from_data
     from .pipeline import (MAX_TEXT_CHARS, Performance, RuleBook, Settings, animate, default_rules, perform,
                            reperform, speak)
-    from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RIGS_DIR, RigMatch, RigPreset, available_rigs,
+    from .rig import (ABSTRACT_CHANNELS, BLINK_SIDES, DEFAULT_RIG, RigMatch, RigPreset, available_rigs,
                       detect_rig, load_rig, normalise_name, rank_rigs, rig_from_data)
     from .export import write_outputs
-    from .rulefile import PRESETS_DIR, RULES_DIR
+    from .rulefile import PRESETS_DIR, RIGS_DIR, RULES_DIR
     from .script import EMOTIONS, Script, parse
     from .speech import BACKENDS, synthesize
     from .speech.espeak import list_voices as list_espeak_voices

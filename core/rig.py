@@ -18,12 +18,11 @@ import numpy as np
 from .errors import RuleError
 from .expressions import EXPRESSION_SHAPES
 from .gesture_rules import GESTURE_CHANNELS
-from .rulefile import PRESETS_DIR, Checker, read_toml
+from .rulefile import RIGS_DIR, Checker, read_toml
 from .visemes import MOUTH_SHAPES, PAPER_NAMES, Segment
 
 ABSTRACT_CHANNELS = MOUTH_SHAPES + EXPRESSION_SHAPES + GESTURE_CHANNELS  # gestures: brows and gaze
 CHANNEL_INDEX = {name: i for i, name in enumerate(ABSTRACT_CHANNELS)}
-RIGS_DIR = PRESETS_DIR / "rigs"
 DEFAULT_RIG = "facegen"
 BLINK_SIDES = ("left", "right")
 

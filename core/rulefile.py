@@ -11,6 +11,7 @@ from .errors import RuleError
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 RULES_DIR = PACKAGE_ROOT / "rules"
 PRESETS_DIR = PACKAGE_ROOT / "presets"
+RIGS_DIR = PRESETS_DIR / "rigs"
 
 _MISSING = object()
 

@@ -77,17 +77,17 @@ def main(argv: list[str]) -> int:
     if args.jobs is not None and args.jobs < 1:
         print("expressive_speech batch: error: --jobs must be at least 1", file=err)
         return EXIT_BAD_INPUT
-    early = None  # local workers start while the manifest is validated (a bad manifest stops them unused)
+    early = None  # local workers start while the manifest is validated (a bad manifest stops them unused); one of
+    # them checks the voices and rigs, so this process never loads the pipeline
     try:
-        from .config import LineChecker
-        from .manifest import validate
+        from .checks import validate_lines
         from .runner import InlinePool, ProcessPool, default_jobs, run_batch
 
         config = config_from(args)
         if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:
             early = ProcessPool(args.jobs or default_jobs())
             early.start_workers()
-        counts = validate(args.manifest, LineChecker(config))
+        counts = validate_lines(args.manifest, config, early.call if early is not None else None)
         kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
         if args.dry_run:
             print(f"{args.manifest}: {counts['lines']} lines ({kinds}): the manifest is valid")

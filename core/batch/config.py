@@ -1,5 +1,5 @@
-"""What every line of a batch shares (settings, rule files, exports), the per-line settings, the up-front checks and
-the input hash that `--resume` trusts."""
+"""What every line of a batch shares (settings, rule files, exports), the per-line settings and the input hash that
+`--resume` trusts (the up-front checks are in `checks`)."""
 
 from __future__ import annotations
 
@@ -88,78 +88,3 @@ def input_hash(line: Line, settings: dict, audio: bytes | None, timings: bytes |
            "timings_suffix": line.timings.suffix.lower() if line.timings else None,
            "rig": rig_digest(str(settings.get("rig", "facegen"))), "environment": environment}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
-
-
-class LineChecker:
-    """The up-front checks of one line against the core: voice, rig, fps, tags (each distinct value once)."""
-
-    def __init__(self, config: BatchConfig):
-        from .. import RuleBook, Settings, SpeechError
-
-        self.config = config
-        self.rules = RuleBook.load(config.rules_dir) if config.rules_dir else RuleBook.load()
-        base = Settings.make(**config.settings)
-        base.animation.validate()
-        if base.disabled_rules:
-            self.rules.coarticulation.without(base.disabled_rules)
-        self._voices: dict[tuple[str, bool], str | None] = {}
-        self._rigs: dict[str, str | None] = {}
-        for option, why in (("--voice", self.voice_problem(base.voice, False)), ("--rig", self.rig_problem(base.rig))):
-            if why is not None:  # an option's problem is said once, not on every line
-                raise SpeechError(f"{option}: {why}")
-
-    def __call__(self, line: Line) -> list[tuple[str, str]]:
-        from .. import SpeechError, parse
-
-        values = line_settings(line, self.config)
-        problems = []
-        if line.timings is None and (why := self.voice_problem(values.get("voice", "en-us"),
-                                                                 line.audio is not None)) is not None:
-            problems.append(("voice" if line.voice or not line.language else "language", why))
-        if (why := self.rig_problem(values.get("rig", "facegen"))) is not None:
-            problems.append(("rig", why))
-        if line.fps is not None:
-            from .. import Settings, SettingsError
-
-            try:
-                Settings.make(**values).animation.validate()
-            except SettingsError as exc:
-                problems.append(("fps", str(exc)))
-        if line.text is not None:
-            try:
-                parse(line.text)
-            except SpeechError as exc:
-                problems.append(("text", str(exc)))
-        return problems
-
-    def voice_problem(self, voice: str, recording: bool) -> str | None:
-        if (voice, recording) not in self._voices:
-            self._voices[voice, recording] = _voice_problem(voice, recording)
-        return self._voices[voice, recording]
-
-    def rig_problem(self, rig: str) -> str | None:
-        if rig not in self._rigs:
-            from .. import SpeechError, load_rig
-
-            try:
-                load_rig(rig)
-                self._rigs[rig] = None
-            except SpeechError as exc:
-                self._rigs[rig] = str(exc)
-        return self._rigs[rig]
-
-
-def _voice_problem(voice: str, recording: bool) -> str | None:
-    from .. import SYSTEM_VOICE_PREFIX, SpeechError, list_espeak_voices, list_system_voices, match_espeak_voice
-
-    try:
-        if voice.startswith(SYSTEM_VOICE_PREFIX) and not recording:
-            want = voice[len(SYSTEM_VOICE_PREFIX):].lower()
-            if want and not any(want in ident[len(SYSTEM_VOICE_PREFIX):].lower() or want in name.lower()
-                                for ident, name, _ in list_system_voices()):
-                return f"unknown system voice {voice!r} (python -m expressive_speech --list-system-voices)"
-            return None
-        match_espeak_voice(list_espeak_voices(), voice)
-    except SpeechError as exc:
-        return str(exc)
-    return None

@@ -83,6 +83,10 @@ class ProcessPool:
     def _start(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
 
+    def call(self, fn, *args):
+        """``fn(*args)`` in a worker (which has the pipeline loaded): its result."""
+        return self._pool.submit(fn, *args).result()
+
     def submit(self, job: Job) -> Future:
         try:
             return self._pool.submit(run_job, job)

@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from expressive_speech.core import RuleBook, Settings, perform, write_outputs, write_timings
-from expressive_speech.core.batch.config import BatchConfig, LineChecker
+from expressive_speech.core import RuleBook, Settings, SpeechError, perform, write_outputs, write_timings
+from expressive_speech.core.batch.checks import LineChecker
+from expressive_speech.core.batch.config import BatchConfig
 from expressive_speech.core.batch.manifest import ManifestError, validate
 from expressive_speech.core.batch.outputs import STAMP, is_current, write_line
 from expressive_speech.core.cli import main
@@ -317,3 +318,34 @@ def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes
     blocked = run_job(make_job(line, config, folder=tmp_path / "b"))
     assert blocked.status == "failed" and blocked.error.startswith(f"cannot write {tmp_path / 'b'}")
     assert blocked.files == () and blocked.duration == remote.duration
+
+
+def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipeline(tmp_path):
+    from expressive_speech.core.batch.checks import validate_lines
+    from expressive_speech.core.batch.runner import ProcessPool
+
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("id,text,voice,rig,fps\na,hi,vulcan,,\nb,fine,,nope,\nc,<hapy>x,,,\nd,ok,en-gb,arkit,0\n"
+                        "a,dup,,,\n")
+    config = BatchConfig({"voice": "en-us"})
+    with pytest.raises(ManifestError) as here:
+        validate_lines(manifest, config)
+    pool = ProcessPool(2)
+    try:
+        with pytest.raises(ManifestError) as there:                # the same problems, in the same order
+            validate_lines(manifest, config, pool.call)
+        with pytest.raises(SpeechError, match="^--rig: .*'nope'"):  # a bad option: said once, by the worker
+            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.call)
+        manifest.write_text("id,text,voice\na,hi,en-gb\nb,there,\n")
+        assert validate_lines(manifest, config, pool.call) == {"lines": 2, "synthesised": 2, "recording": 0,
+                                                               "timings": 0}
+    finally:
+        pool.close()
+    assert there.value.problems == here.value.problems and len(here.value.problems) == 5
+    code = ("import sys; from expressive_speech.core.cli import main; "
+            f"rc = main(['batch', {str(manifest)!r}, '--out', {str(tmp_path / 'o')!r}, '--jobs', '2', "
+            "'--no-progress']); "
+            "print(rc, sorted(m for m in ('numpy', 'expressive_speech.core.pipeline') if m in sys.modules))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
