@@ -81,7 +81,7 @@ def main(argv: list[str]) -> int:
     # them checks the voices and rigs, so this process never loads the pipeline
     try:
         from .checks import validate_lines
-        from .runner import InlinePool, ProcessPool, default_jobs, run_batch
+        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, default_jobs, run_batch
 
         config = config_from(args)
         if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:
@@ -108,8 +108,9 @@ def main(argv: list[str]) -> int:
         except OSError as exc:
             pool.close()
             raise SpeechError(f"cannot create output folder {args.out}: {exc.strerror or exc}") from None
+        chunk = 1 if counts["recording"] or counts["timings"] else TEXT_CHUNK
         report, summary = run_batch(args.manifest, args.out, config, pool, counts["lines"], resume=args.resume,
-                                    progress=not args.no_progress)
+                                    progress=not args.no_progress, chunk=chunk)
     except SpeechError as exc:
         if early is not None:
             early.close(cancel=True)

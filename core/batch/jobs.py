@@ -128,6 +128,11 @@ def run_job(job: Job) -> Result:
     return replace(result, seconds=round(time.perf_counter() - t0, 4))
 
 
+def run_jobs(jobs: list[Job]) -> list[Result]:
+    """Several lines in one task, in order."""
+    return [run_job(job) for job in jobs]
+
+
 def store(result: Result, folder: Path, input_hash: str) -> Result:
     """Write an ok line's files into its folder, stamped with ``input_hash`` (a failed line's folder is cleared);
     returns the result without the bytes. A worker does it for a local job, the client for one that came back."""

@@ -12,7 +12,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from .config import BatchConfig, environment_digest
-from .jobs import Job, Result, make_job, run_job, store
+from .jobs import Job, Result, make_job, run_job, run_jobs, store
 from .manifest import Line, read_lines
 from .outputs import is_current, remove_temp_files
 from .report import Report
@@ -87,13 +87,34 @@ class ProcessPool:
         """``fn(*args)`` in a worker (which has the pipeline loaded): its result."""
         return self._pool.submit(fn, *args).result()
 
-    def submit(self, job: Job) -> Future:
+    def _submit(self, fn, *args) -> Future:
         try:
-            return self._pool.submit(run_job, job)
+            return self._pool.submit(fn, *args)
         except BrokenProcessPool:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = self._start()
-            return self._pool.submit(run_job, job)
+            return self._pool.submit(fn, *args)
+
+    def submit(self, job: Job) -> Future:
+        return self._submit(run_job, job)
+
+    def submit_chunk(self, jobs: list[Job]) -> list[Future]:
+        """Several lines as one task (one round trip instead of one a line); a future for each line."""
+        futures: list[Future] = [Future() for _ in jobs]
+
+        def done(chunk: Future) -> None:
+            if chunk.cancelled():
+                for f in futures:
+                    f.cancel()
+            elif chunk.exception() is not None:  # a lost worker: each line is retried on its own
+                for f in futures:
+                    f.set_exception(chunk.exception())
+            else:
+                for f, result in zip(futures, chunk.result()):
+                    f.set_result(result)
+
+        self._submit(run_jobs, jobs).add_done_callback(done)
+        return futures
 
     def retry(self, job: Job, exc: BaseException) -> Future | None:
         if not isinstance(exc, BrokenProcessPool) or job.id in self._retried:
@@ -141,20 +162,43 @@ def _peak_rss_mb() -> float | None:
     return round(peak / (1024 * 1024 if sys.platform == "darwin" else 1024), 1)
 
 
+TEXT_CHUNK = 8  # lines a task at most for a manifest of text lines (a recording's job carries its bytes: one a task)
+
+
+def chunk_size(remaining: int, workers: int, most: int) -> int:
+    """Lines per task: up to ``most`` while many lines remain (fewer round trips), down to one at the end (no worker
+    waits on another's long last chunk)."""
+    return max(1, min(most, remaining // (4 * workers)))
+
+
 def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
-              progress: bool = True, window: int | None = None) -> tuple[Report, dict]:
-    """Run every line of ``manifest`` on ``pool``; returns the closed report and its summary."""
+              progress: bool = True, window: int | None = None, chunk: int = 1) -> tuple[Report, dict]:
+    """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
+    ``submit_chunk``); returns the closed report and its summary."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     remove_temp_files(out)  # a killed run's unfinished report
     environment = environment_digest(config)
     report = Report(out, manifest, total)
     bar = _progress(total, progress)
-    pending: deque[tuple[Line, Job | None, Future | None]] = deque()
-    window = window or max(2, 4 * getattr(pool, "workers", 1))
+    workers = getattr(pool, "workers", 1)
+    chunk = chunk if hasattr(pool, "submit_chunk") else 1
+    pending: deque[list] = deque()  # [line, job, future] in manifest order; future None: skipped, unchanged
+    queued: list[list] = []         # lines read but not yet sent: they go to a worker as one task
+    window = window or max(2, 4 * workers * chunk)
+    read = 0
     written: set[str] = set()
     duplicates = 0
     local = getattr(pool, "local", False)  # else the files come back here to be written
+
+    def send() -> None:
+        if len(queued) > 1:
+            futures = pool.submit_chunk([entry[1] for entry in queued])
+        else:
+            futures = [pool.submit(entry[1]) for entry in queued]
+        for entry, future in zip(queued, futures):
+            entry[2] = future
+        queued.clear()
 
     def finish() -> None:
         nonlocal duplicates
@@ -190,17 +234,25 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     interrupted = False
     try:
         for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
+            read += 1
             try:
                 job = make_job(line, config, environment, out / line.id if local else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
                 lost: Future = Future()
                 lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))
-                pending.append((line, None, lost))
+                pending.append([line, None, lost])
                 continue
-            skip = resume and is_current(out / line.id, job.hash)
-            pending.append((line, job, None if skip else pool.submit(job)))
+            if resume and is_current(out / line.id, job.hash):
+                pending.append([line, job, None])
+            else:
+                pending.append([line, job, None])
+                queued.append(pending[-1])
+                if len(queued) >= chunk_size(total - read + len(queued), workers, chunk):
+                    send()
             while len(pending) >= window:
+                send()
                 finish()
+        send()
         while pending:
             finish()
     except KeyboardInterrupt:

@@ -349,3 +349,25 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
+
+
+def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
+    from expressive_speech.core.batch.runner import InlinePool, ProcessPool, chunk_size, run_batch
+
+    assert [chunk_size(n, 2, 8) for n in (1000, 64, 40, 8, 7, 1)] == [8, 8, 5, 1, 1, 1]  # smaller toward the end
+    manifest = tmp_path / "m.jsonl"
+    rows = [{"id": f"c{n:02d}", "text": f"<happy>Chunk line {n}."} for n in range(40)]
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    config = BatchConfig({"backend": "silent"})
+    run_batch(manifest, tmp_path / "one", config, InlinePool(), 40, progress=False)
+    pool = ProcessPool(2)
+    run_batch(manifest, tmp_path / "two", config, pool, 40, progress=False, chunk=8)
+    assert read_tree(tmp_path / "two") == read_tree(tmp_path / "one")
+    for n in (3, 17, 38):                                       # three edited lines among unchanged ones
+        rows[n]["text"] = "<sad>Edited."
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    _, summary = run_batch(manifest, tmp_path / "two", config, ProcessPool(2), 40, progress=False, chunk=8,
+                           resume=True)
+    lines = json.loads((tmp_path / "two" / "report.json").read_text())["lines"]
+    assert [e["id"] for e in lines] == [r["id"] for r in rows]
+    assert [e["id"] for e in lines if e["status"] == "ok"] == ["c03", "c17", "c38"] and summary["skipped"] == 37
