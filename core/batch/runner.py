@@ -250,7 +250,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
                 if len(queued) >= chunk_size(total - read + len(queued), workers, chunk):
                     send()
             while len(pending) >= window:
-                send()
+                if queued and pending[0] is queued[0]:  # the oldest line is not sent yet (a window of one chunk)
+                    send()
                 finish()
         send()
         while pending:

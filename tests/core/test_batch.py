@@ -360,9 +360,20 @@ def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
     config = BatchConfig({"backend": "silent"})
     run_batch(manifest, tmp_path / "one", config, InlinePool(), 40, progress=False)
-    pool = ProcessPool(2)
-    run_batch(manifest, tmp_path / "two", config, pool, 40, progress=False, chunk=8)
+    tasks: list[int] = []
+
+    class Counting(ProcessPool):  # the real pool; it only notes the size of each task it is given
+        def submit(self, job):
+            tasks.append(1)
+            return super().submit(job)
+
+        def submit_chunk(self, jobs):
+            tasks.append(len(jobs))
+            return super().submit_chunk(jobs)
+
+    run_batch(manifest, tmp_path / "two", config, Counting(2), 40, progress=False, chunk=8, window=16)
     assert read_tree(tmp_path / "two") == read_tree(tmp_path / "one")
+    assert sum(tasks) == 40 and max(tasks) == 5 and tasks[-1] == 1 and len(tasks) < 25
     for n in (3, 17, 38):                                       # three edited lines among unchanged ones
         rows[n]["text"] = "<sad>Edited."
     manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
