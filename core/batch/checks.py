@@ -18,9 +18,9 @@ class Values:
     """The checks that need the pipeline: the options (a bad one raises `SpeechError`), voices and rigs."""
 
     def __init__(self, config: BatchConfig):
-        from .. import RuleBook, Settings, SpeechError
+        from .. import RuleBook, Settings, SpeechError, default_rules
 
-        rules = RuleBook.load(config.rules_dir) if config.rules_dir else RuleBook.load()
+        rules = RuleBook.load(config.rules_dir) if config.rules_dir else default_rules()  # a worker has it loaded
         base = Settings.make(**config.settings)
         base.animation.validate()
         if base.disabled_rules:
