@@ -12,9 +12,9 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from .config import BatchConfig, environment_digest
-from .jobs import Job, Result, make_job, run_job
+from .jobs import Job, Result, make_job, run_job, run_jobs, store
 from .manifest import Line, read_lines
-from .outputs import clear, is_current, remove_temp_files, write_line
+from .outputs import is_current, remove_temp_files
 from .report import Report
 
 
@@ -22,6 +22,7 @@ class InlinePool:
     """``--jobs 1``: each line runs in this process when submitted."""
 
     workers = 1
+    local = True  # the lines' folders are written where they run
 
     def submit(self, job: Job) -> Future:
         future: Future = Future()
@@ -48,6 +49,8 @@ def _ready() -> None:
 
 class ProcessPool:
     """``--jobs N``: N worker processes; a pool broken by a dying worker is replaced and its lines re-run once."""
+
+    local = True  # each worker writes its lines' folders itself: only the report rows come back
 
     def __init__(self, workers: int):
         import multiprocessing
@@ -80,13 +83,38 @@ class ProcessPool:
     def _start(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
 
-    def submit(self, job: Job) -> Future:
+    def call(self, fn, *args):
+        """``fn(*args)`` in a worker (which has the pipeline loaded): its result."""
+        return self._pool.submit(fn, *args).result()
+
+    def _submit(self, fn, *args) -> Future:
         try:
-            return self._pool.submit(run_job, job)
+            return self._pool.submit(fn, *args)
         except BrokenProcessPool:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = self._start()
-            return self._pool.submit(run_job, job)
+            return self._pool.submit(fn, *args)
+
+    def submit(self, job: Job) -> Future:
+        return self._submit(run_job, job)
+
+    def submit_chunk(self, jobs: list[Job]) -> list[Future]:
+        """Several lines as one task (one round trip instead of one a line); a future for each line."""
+        futures: list[Future] = [Future() for _ in jobs]
+
+        def done(chunk: Future) -> None:
+            if chunk.cancelled():
+                for f in futures:
+                    f.cancel()
+            elif chunk.exception() is not None:  # a lost worker: each line is retried on its own
+                for f in futures:
+                    f.set_exception(chunk.exception())
+            else:
+                for f, result in zip(futures, chunk.result()):
+                    f.set_result(result)
+
+        self._submit(run_jobs, jobs).add_done_callback(done)
+        return futures
 
     def retry(self, job: Job, exc: BaseException) -> Future | None:
         if not isinstance(exc, BrokenProcessPool) or job.id in self._retried:
@@ -99,10 +127,11 @@ class ProcessPool:
 
 
 def _progress(total: int, enabled: bool):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # the extension does not bundle tqdm: no bar, the final table still prints
-        enabled = False
+    if enabled:  # imported only for a bar: tqdm's import costs the client ~0.2 s CPU (importlib.metadata)
+        try:
+            from tqdm import tqdm
+        except ImportError:  # the extension does not bundle tqdm: no bar, the final table still prints
+            enabled = False
     if not enabled:
         class Quiet:
             def update(self, n: int = 1) -> None: ...
@@ -120,7 +149,7 @@ def _entry(line: Line, status: str, result: Result | None = None) -> dict:
         entry["start"] = line.start
     if result is not None:
         entry.update(duration=result.duration, seconds=result.seconds, warnings=list(result.warnings),
-                     error=result.error, files=[name for name, _ in result.files])
+                     error=result.error, files=list(result.written))
     return entry
 
 
@@ -133,19 +162,43 @@ def _peak_rss_mb() -> float | None:
     return round(peak / (1024 * 1024 if sys.platform == "darwin" else 1024), 1)
 
 
+TEXT_CHUNK = 8  # lines a task at most for a manifest of text lines (a recording's job carries its bytes: one a task)
+
+
+def chunk_size(remaining: int, workers: int, most: int) -> int:
+    """Lines per task: up to ``most`` while many lines remain (fewer round trips), down to one at the end (no worker
+    waits on another's long last chunk)."""
+    return max(1, min(most, remaining // (4 * workers)))
+
+
 def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
-              progress: bool = True, window: int | None = None) -> tuple[Report, dict]:
-    """Run every line of ``manifest`` on ``pool``; returns the closed report and its summary."""
+              progress: bool = True, window: int | None = None, chunk: int = 1) -> tuple[Report, dict]:
+    """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
+    ``submit_chunk``); returns the closed report and its summary."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     remove_temp_files(out)  # a killed run's unfinished report
     environment = environment_digest(config)
     report = Report(out, manifest, total)
     bar = _progress(total, progress)
-    pending: deque[tuple[Line, Job | None, Future | None]] = deque()
-    window = window or max(2, 4 * getattr(pool, "workers", 1))
+    workers = getattr(pool, "workers", 1)
+    chunk = chunk if hasattr(pool, "submit_chunk") else 1
+    pending: deque[list] = deque()  # [line, job, future] in manifest order; future None: skipped, unchanged
+    queued: list[list] = []         # lines read but not yet sent: they go to a worker as one task
+    window = window or max(2, 4 * workers * chunk)
+    read = 0
     written: set[str] = set()
     duplicates = 0
+    local = getattr(pool, "local", False)  # else the files come back here to be written
+
+    def send() -> None:
+        if len(queued) > 1:
+            futures = pool.submit_chunk([entry[1] for entry in queued])
+        else:
+            futures = [pool.submit(entry[1]) for entry in queued]
+        for entry, future in zip(queued, futures):
+            entry[2] = future
+        queued.clear()
 
     def finish() -> None:
         nonlocal duplicates
@@ -154,6 +207,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
             report.add(_entry(line, "skipped"))
             bar.update(1)
             return
+        stored = job is not None and job.folder is not None  # its worker wrote (or cleared) the folder
         while True:
             try:
                 result = future.result()
@@ -163,21 +217,15 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
                 if again is None:
                     message = " ".join(f"{type(exc).__name__}: {exc}".split())
                     result = Result(line.id, "failed", error=f"the worker running this line was lost ({message})")
+                    stored = False
                     break
                 future = again
         if line.id in written:  # never happens with unique ids and one future a line; guarded all the same
             duplicates += 1
             return
         written.add(line.id)
-        folder = out / line.id
-        try:
-            if result.status == "ok" and job is not None:
-                write_line(folder, job.hash, result.files)
-            else:
-                clear(folder)
-        except OSError as exc:  # a full disk or a folder in the way fails this line, not the run
-            result = Result(line.id, "failed", duration=result.duration, seconds=result.seconds,
-                            error=f"cannot write {folder}: {exc.strerror or exc}")
+        if not stored:  # the files came back (Dask), or the line failed here: this process writes or clears
+            result = store(result, out / line.id, job.hash if job is not None else "")
         report.add(_entry(line, result.status, result))
         bar.update(1)
         if report.counts["failed"]:
@@ -186,17 +234,26 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     interrupted = False
     try:
         for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
+            read += 1
             try:
-                job = make_job(line, config, environment)
+                job = make_job(line, config, environment, out / line.id if local else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
                 lost: Future = Future()
                 lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))
-                pending.append((line, None, lost))
+                pending.append([line, None, lost])
                 continue
-            skip = resume and is_current(out / line.id, job.hash)
-            pending.append((line, job, None if skip else pool.submit(job)))
+            if resume and is_current(out / line.id, job.hash):
+                pending.append([line, job, None])
+            else:
+                pending.append([line, job, None])
+                queued.append(pending[-1])
+                if len(queued) >= chunk_size(total - read + len(queued), workers, chunk):
+                    send()
             while len(pending) >= window:
+                if queued and pending[0] is queued[0]:  # the oldest line is not sent yet (a window of one chunk)
+                    send()
                 finish()
+        send()
         while pending:
             finish()
     except KeyboardInterrupt:

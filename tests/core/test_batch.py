@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from expressive_speech.core import RuleBook, Settings, perform, write_outputs, write_timings
-from expressive_speech.core.batch.config import BatchConfig, LineChecker
+from expressive_speech.core import RuleBook, Settings, SpeechError, perform, write_outputs, write_timings
+from expressive_speech.core.batch.checks import LineChecker
+from expressive_speech.core.batch.config import BatchConfig
 from expressive_speech.core.batch.manifest import ManifestError, validate
 from expressive_speech.core.batch.outputs import STAMP, is_current, write_line
 from expressive_speech.core.cli import main
@@ -293,3 +294,91 @@ def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
     assert proc.returncode == 0, stderr
     lines = json.loads((out / "report.json").read_text())["lines"]
     assert [e["id"] for e in lines] == [f"w{n:02d}" for n in range(16)] and {e["status"] for e in lines} == {"ok"}
+
+
+def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes(tmp_path):
+    from expressive_speech.core.batch.jobs import make_job, run_job
+    from expressive_speech.core.batch.manifest import Line
+
+    config = BatchConfig({"voice": "en-us"})
+    line = Line(2, "a", text="<happy>Hello there")
+    remote = run_job(make_job(line, config))                   # Dask: the bytes come back, nothing is written
+    assert remote.status == "ok" and remote.written == () and [n for n, _ in remote.files] == [
+        "animation.json", "speech.wav"]
+    local_job = make_job(line, config, folder=tmp_path / "a")
+    local = run_job(local_job)                                 # local: the worker writes the folder itself
+    assert local.status == "ok" and local.files == () and local.written == ("animation.json", "speech.wav")
+    assert {n: (tmp_path / "a" / n).read_bytes() for n in local.written} == dict(remote.files)
+    assert is_current(tmp_path / "a", local_job.hash) and local.duration == remote.duration > 0
+    (tmp_path / "a" / ".speech.wav.4242.tmp").write_bytes(b"RI")   # a worker lost mid-write before
+    bad = run_job(make_job(Line(2, "a", text="Hello", voice="vulcan"), config, folder=tmp_path / "a"))
+    assert bad.status == "failed" and "vulcan" in bad.error
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == []  # a failed line leaves nothing stale
+    (tmp_path / "b").write_text("a file where the folder goes")
+    blocked = run_job(make_job(line, config, folder=tmp_path / "b"))
+    assert blocked.status == "failed" and blocked.error.startswith(f"cannot write {tmp_path / 'b'}")
+    assert blocked.files == () and blocked.duration == remote.duration
+
+
+def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipeline(tmp_path):
+    from expressive_speech.core.batch.checks import validate_lines
+    from expressive_speech.core.batch.runner import ProcessPool
+
+    manifest = tmp_path / "m.csv"
+    manifest.write_text("id,text,voice,rig,fps\na,hi,vulcan,,\nb,fine,,nope,\nc,<hapy>x,,,\nd,ok,en-gb,arkit,0\n"
+                        "a,dup,,,\n")
+    config = BatchConfig({"voice": "en-us"})
+    with pytest.raises(ManifestError) as here:
+        validate_lines(manifest, config)
+    pool = ProcessPool(2)
+    try:
+        with pytest.raises(ManifestError) as there:                # the same problems, in the same order
+            validate_lines(manifest, config, pool.call)
+        with pytest.raises(SpeechError, match="^--rig: .*'nope'"):  # a bad option: said once, by the worker
+            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.call)
+        manifest.write_text("id,text,voice\na,hi,en-gb\nb,there,\n")
+        assert validate_lines(manifest, config, pool.call) == {"lines": 2, "synthesised": 2, "recording": 0,
+                                                               "timings": 0}
+    finally:
+        pool.close()
+    assert there.value.problems == here.value.problems and len(here.value.problems) == 5
+    code = ("import sys; from expressive_speech.core.cli import main; "
+            f"rc = main(['batch', {str(manifest)!r}, '--out', {str(tmp_path / 'o')!r}, '--jobs', '2', "
+            "'--no-progress']); "
+            "print(rc, sorted(m for m in ('numpy', 'expressive_speech.core.pipeline') if m in sys.modules))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
+
+
+def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
+    from expressive_speech.core.batch.runner import InlinePool, ProcessPool, chunk_size, run_batch
+
+    assert [chunk_size(n, 2, 8) for n in (1000, 64, 40, 8, 7, 1)] == [8, 8, 5, 1, 1, 1]  # smaller toward the end
+    manifest = tmp_path / "m.jsonl"
+    rows = [{"id": f"c{n:02d}", "text": f"<happy>Chunk line {n}."} for n in range(40)]
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    config = BatchConfig({"backend": "silent"})
+    run_batch(manifest, tmp_path / "one", config, InlinePool(), 40, progress=False)
+    tasks: list[int] = []
+
+    class Counting(ProcessPool):  # the real pool; it only notes the size of each task it is given
+        def submit(self, job):
+            tasks.append(1)
+            return super().submit(job)
+
+        def submit_chunk(self, jobs):
+            tasks.append(len(jobs))
+            return super().submit_chunk(jobs)
+
+    run_batch(manifest, tmp_path / "two", config, Counting(2), 40, progress=False, chunk=8, window=16)
+    assert read_tree(tmp_path / "two") == read_tree(tmp_path / "one")
+    assert sum(tasks) == 40 and max(tasks) == 5 and tasks[-1] == 1 and len(tasks) < 25
+    for n in (3, 17, 38):                                       # three edited lines among unchanged ones
+        rows[n]["text"] = "<sad>Edited."
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    _, summary = run_batch(manifest, tmp_path / "two", config, ProcessPool(2), 40, progress=False, chunk=8,
+                           resume=True)
+    lines = json.loads((tmp_path / "two" / "report.json").read_text())["lines"]
+    assert [e["id"] for e in lines] == [r["id"] for r in rows]
+    assert [e["id"] for e in lines if e["status"] == "ok"] == ["c03", "c17", "c38"] and summary["skipped"] == 37
