@@ -191,7 +191,7 @@ def transition_offsets(labels: Sequence[str], starts: np.ndarray, end: float) ->
     return out
 
 
-def _change(c: np.ndarray, w: int) -> np.ndarray:
+def mean_change(c: np.ndarray, w: int) -> np.ndarray:
     """Per frame k: the distance between the mean of the ``w`` frames after k and of the ``w`` before (one peak at
     a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it)."""
     n = c.shape[0]
@@ -211,7 +211,7 @@ def spectral_snap(labels: Sequence[str], starts: np.ndarray, end: float, ff: Fin
     c, n, w = ff.ceps, ff.ceps.shape[0], SNAP_SPAN
     if n <= 2 * w + 1:
         return out
-    change = _change(c, w)
+    change = mean_change(c, w)
     for i in range(1, len(labels)):
         if labels[i] == "sil" or labels[i - 1] == "sil":
             continue

@@ -8,7 +8,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .fine import MIN_PHONE, FineFrames
+from .fine import MIN_PHONE, FineFrames, mean_change
 
 REACH = 12              # candidates each side, 2.5 ms apart (±30 ms)
 SCALE = 0.02            # s: the unit of a candidate's distance
@@ -37,18 +37,6 @@ def group(prev: str, nxt: str) -> int:
     return 6 if nxt in SONORANT else 7
 
 
-def _change(c: np.ndarray, w: int) -> np.ndarray:
-    """Per frame k: the distance between the means of the ``w`` frames after k and the ``w`` before."""
-    n = c.shape[0]
-    out = np.zeros(n)
-    if n <= 2 * w + 1:
-        return out
-    cs = np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
-    k = np.arange(w, n - w - 1)
-    out[k] = np.linalg.norm((cs[k + 1 + w] - cs[k + 1]) - (cs[k] - cs[k - w]), axis=1) / w
-    return out
-
-
 def _delta(x: np.ndarray, w: int) -> np.ndarray:
     """Per frame k: x[k + w] - x[k - w] (0 near the ends)."""
     out = np.zeros(x.size)
@@ -64,8 +52,8 @@ def frame_features(ff: FineFrames) -> np.ndarray:
     e = ff.energy.astype(np.float64) / 10.0
     tilt = bands[:, 2].astype(np.float64) - bands[:, 0]
     b = [bands[:, j].astype(np.float64) for j in range(3)] + [tilt]
-    cols = [_change(ff.ceps, 2), _change(ff.ceps, 4), _change(ff.ceps, 8), _change(ff.ceps, 16), _delta(e, 2),
-            _delta(e, 4), _delta(e, 8), np.abs(_delta(e, 4))] + [_delta(x, 4) for x in b] + [_delta(x, 8) for x in b]
+    cols = ([mean_change(ff.ceps, w) for w in (2, 4, 8, 16)] + [_delta(e, 2), _delta(e, 4), _delta(e, 8),
+            np.abs(_delta(e, 4))] + [_delta(x, 4) for x in b] + [_delta(x, 8) for x in b])
     x = np.stack(cols, axis=1)
     return x / (np.median(np.abs(x), axis=0) + 1e-6)
 
