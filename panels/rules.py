@@ -16,6 +16,19 @@ def _row_ops(layout, table):
         op.table, op.action = table, action
 
 
+def _selected_fields(layout, tables, table: str, names):
+    """The table's selected row, its ``names`` drawn below the list; None when no row is selected."""
+    rows, index = getattr(tables, table), getattr(tables, f"{table}_index")
+    if not 0 <= index < len(rows):
+        return None
+    item = rows[index]
+    col = layout.column()
+    col.use_property_split = True
+    for name in names:
+        col.prop(item, name)
+    return item
+
+
 def _problem(layout, row):
     if row.error:
         box = layout.box()
@@ -139,12 +152,9 @@ class SPEECH_PT_rules_coarticulation(_RuleTablePanel, bpy.types.Panel):
         row = layout.row()
         row.template_list("SPEECH_UL_rules", "", tables, "rules", tables, "rules_index", rows=5)
         _row_ops(row, "rules")
-        if 0 <= tables.rules_index < len(tables.rules):
-            item = tables.rules[tables.rules_index]
-            col = layout.column()
-            col.use_property_split = True
-            for name in ("direction", "sources", "targets", "strength", "reach", "decay"):
-                col.prop(item, name)
+        item = _selected_fields(layout, tables, "rules",
+                                ("direction", "sources", "targets", "strength", "reach", "decay"))
+        if item is not None:
             _problem(layout, item)
 
 
@@ -179,12 +189,8 @@ class SPEECH_PT_rules_expressions(_RuleTablePanel, bpy.types.Panel):
         row = layout.row()
         row.template_list("SPEECH_UL_constraints", "", tables, "constraints", tables, "constraints_index", rows=4)
         _row_ops(row, "constraints")
-        if 0 <= tables.constraints_index < len(tables.constraints):
-            item = tables.constraints[tables.constraints_index]
-            col = layout.column()
-            col.use_property_split = True
-            for name in ("emotion", "phones", "shapes"):
-                col.prop(item, name)
+        item = _selected_fields(layout, tables, "constraints", ("emotion", "phones", "shapes"))
+        if item is not None:
             _problem(layout, item)
         layout.operator("speech.make_half_shapes", icon="MOD_MASK")
 
@@ -221,12 +227,8 @@ class SPEECH_PT_rules_prosody(_NewTablePanel, bpy.types.Panel):
         for name in ("Pitch", "Range", "Rate", "Volume"):
             heads.label(text=name)
         layout.template_list("SPEECH_UL_prosody", "", tables, "prosody", tables, "prosody_index", rows=4)
-        if 0 <= tables.prosody_index < len(tables.prosody):
-            item = tables.prosody[tables.prosody_index]
-            col = layout.column()
-            col.use_property_split = True
-            for name in ("pitch", "range", "rate", "volume", "rise"):
-                col.prop(item, name)
+        item = _selected_fields(layout, tables, "prosody", ("pitch", "range", "rate", "volume", "rise"))
+        if item is not None:
             _problem(layout, item)
         layout.use_property_split = True
         layout.prop(tables, "prosody_lead_in")
@@ -249,12 +251,7 @@ class SPEECH_PT_rules_gestures(_NewTablePanel, bpy.types.Panel):
         layout.label(text="Per emotion: raise, lower, speed, motion, blinks")
         layout.template_list("SPEECH_UL_gesture_emotions", "", tables, "gesture_emotions", tables,
                              "gesture_emotions_index", rows=4)
-        if 0 <= tables.gesture_emotions_index < len(tables.gesture_emotions):
-            item = tables.gesture_emotions[tables.gesture_emotions_index]
-            col = layout.column()
-            col.use_property_split = True
-            for name in ("lift", "lower", "speed", "motion", "blink_rate"):
-                col.prop(item, name)
+        _selected_fields(layout, tables, "gesture_emotions", ("lift", "lower", "speed", "motion", "blink_rate"))
 
 
 classes = (SPEECH_UL_rules, SPEECH_UL_visemes, SPEECH_UL_emotions, SPEECH_UL_constraints, SPEECH_UL_prosody,
