@@ -26,6 +26,23 @@ def make_mesh(name, keys, parent=None, active=True):
     return obj
 
 
+def make_armature(name, bones):
+    """An armature object ``name`` in the scene, active, with ``bones``: (name, head, tail, parent name or None)
+    each, made in edit mode; back in object mode."""
+    arm = bpy.data.objects.new(name, bpy.data.armatures.new(name))
+    bpy.context.scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = arm.data.edit_bones
+    for bone, head, tail, parent in bones:
+        e = eb.new(bone)
+        e.head, e.tail = head, tail
+        if parent is not None:
+            e.parent = eb[parent]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return arm
+
+
 def fcurve_keys(action, digits=None, interpolation=False) -> dict:
     """Every F-curve of ``action`` (any Blender version's layout) as {(data_path, index): [[frame, value], …]},
     rounded to ``digits`` when given; with ``interpolation``: ([[frame, value], …], [interpolation, …])."""

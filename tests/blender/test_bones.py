@@ -16,7 +16,7 @@ from expressive_speech.core import load_rig  # noqa: E402
 from expressive_speech.operators import blender_api as api  # noqa: E402
 from expressive_speech.operators import bones, cli, lines, live, manage, speaking  # noqa: E402
 from expressive_speech.props import rig_table  # noqa: E402
-from faces import fcurve_keys, make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
+from faces import fcurve_keys, make_armature, make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 LINE = "Did you see the photographer on the mountain? <angry>I remembered the elephant."
 FACEGEN = ("aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i", "K", "N", "oh", "ooh,Q", "R",
@@ -25,23 +25,11 @@ FACEGEN = ("aah", "B,M,P", "bigaah", "ch,J,sh", "D,S,T", "ee", "eh", "F,V", "i",
 
 def _armature(name="Avatar", head="Head", eyes=("LeftEye", "RightEye")):
     """A Ready Player Me-like armature: Hips → Spine → Neck → Head, eye bones in front of the head."""
-    arm = bpy.data.objects.new(name, bpy.data.armatures.new(name))
-    bpy.context.scene.collection.objects.link(arm)
-    bpy.context.view_layer.objects.active = arm
-    bpy.ops.object.mode_set(mode="EDIT")
-    eb = arm.data.edit_bones
-    chain = [("Hips", (0, 0, 1.0), (0, 0, 1.1)), ("Spine", (0, 0, 1.1), (0, 0, 1.45)),
-             ("Neck", (0, 0, 1.45), (0, 0, 1.55)), (head, (0, 0, 1.55), (0, 0, 1.75))]
-    parent = None
-    for bone, a, b in chain:
-        e = eb.new(bone)
-        e.head, e.tail, e.parent = a, b, parent
-        parent = e
-    for bone, x in zip(eyes, (0.03, -0.03)):  # the character's left is +X (it faces -Y)
-        e = eb.new(bone)
-        e.head, e.tail, e.parent = (x, -0.08, 1.65), (x, -0.1, 1.65), parent
-    bpy.ops.object.mode_set(mode="OBJECT")
-    return arm
+    chain = [("Hips", (0, 0, 1.0), (0, 0, 1.1), None), ("Spine", (0, 0, 1.1), (0, 0, 1.45), "Hips"),
+             ("Neck", (0, 0, 1.45), (0, 0, 1.55), "Spine"), (head, (0, 0, 1.55), (0, 0, 1.75), "Neck")]
+    eye_bones = [(bone, (x, -0.08, 1.65), (x, -0.1, 1.65), head)  # the character's left is +X (it faces -Y)
+                 for bone, x in zip(eyes, (0.03, -0.03))]
+    return make_armature(name, chain + eye_bones)
 
 
 def _face(arm=None, keys=FACEGEN, name="Face"):
@@ -337,13 +325,7 @@ def test_a_face_deformed_by_an_armature_modifier_turns_that_armature(scene):
 
 def test_a_y_up_rig_nods_down_too(scene):
     """An FBX rig kept in its own axes: the head bone points +Y, the face looks +Z."""
-    arm = bpy.data.objects.new("Yup", bpy.data.armatures.new("Yup"))
-    scene.collection.objects.link(arm)
-    bpy.context.view_layer.objects.active = arm
-    bpy.ops.object.mode_set(mode="EDIT")
-    e = arm.data.edit_bones.new("Head")
-    e.head, e.tail = (0, 1.55, 0), (0, 1.75, 0)
-    bpy.ops.object.mode_set(mode="OBJECT")
+    arm = make_armature("Yup", [("Head", (0, 1.55, 0), (0, 1.75, 0), None)])
     face = _face(arm)
     _speak(face)
     (strip, _a), = _ours(arm)

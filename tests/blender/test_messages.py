@@ -8,7 +8,7 @@ import pytest
 from expressive_speech.operators import blender_api as api
 from expressive_speech.operators import cli, speaking
 from expressive_speech.operators.demo_head import build_demo_head
-from faces import make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
+from faces import make_armature, make_mesh  # noqa: E402  (tests/blender is on sys.path: no __init__.py)
 
 TEXTGRID = '''File type = "ooTextFile"
 Object class = "TextGrid"
@@ -402,13 +402,7 @@ def test_added_camera_frames_an_armature_deformed_face(addon, capsys, tmp_path):
 
     scene = bpy.context.scene
     face = build_demo_head(bpy.context, "Face")
-    arm = bpy.data.objects.new("Body", bpy.data.armatures.new("Body"))
-    scene.collection.objects.link(arm)
-    bpy.context.view_layer.objects.active = arm
-    bpy.ops.object.mode_set(mode="EDIT")
-    bone = arm.data.edit_bones.new("Neck")
-    bone.head, bone.tail = (0, 0, 0), (0, 0, 0.2)
-    bpy.ops.object.mode_set(mode="OBJECT")
+    arm = make_armature("Body", [("Neck", (0, 0, 0), (0, 0, 0.2), None)])
     group = face.vertex_groups.new(name="Neck")
     group.add(range(len(face.data.vertices)), 1.0, "REPLACE")
     face.modifiers.new("Armature", "ARMATURE").object = arm
