@@ -48,11 +48,16 @@ def _find(arm: bpy.types.Object, names) -> str | None:
     return next((loose[_plain(n)] for n in names if _plain(n) in loose), None)
 
 
+def _fields(arm: bpy.types.Object) -> tuple[str, list[str]]:
+    """The armature's Head Bone field and the names in its Eye Bones field, as typed ('' and [] when unset)."""
+    return (getattr(arm, "speech_head_bone", "").strip(),
+            [n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip()])
+
+
 def rig_bones(arm: bpy.types.Object) -> tuple[str | None, tuple[str, ...]]:
     """(head bone, eye bones) of an armature: its own fields when set, else by HEAD_BONES / EYE_BONES."""
-    set_head = getattr(arm, "speech_head_bone", "").strip()
+    set_head, set_eyes = _fields(arm)
     head = None if set_head == NONE else (set_head if set_head in arm.data.bones else _find(arm, HEAD_BONES))
-    set_eyes = [n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip()]
     if set_eyes == [NONE]:
         return head, ()
     eyes = tuple(set_eyes) if all(n in arm.data.bones for n in set_eyes) else ()  # a typo: not one eye alone
@@ -68,9 +73,8 @@ def rig_bones(arm: bpy.types.Object) -> tuple[str | None, tuple[str, ...]]:
 def missing_overrides(arm: bpy.types.Object) -> list[str]:
     """Warnings for the armature's Head Bone / Eye Bones fields naming bones it does not have (the names
     found by convention are used instead)."""
-    set_head = getattr(arm, "speech_head_bone", "").strip()
-    names = ([set_head] if set_head and set_head != NONE else []) + [
-        n.strip() for n in getattr(arm, "speech_eye_bones", "").split(",") if n.strip() and n.strip() != NONE]
+    set_head, set_eyes = _fields(arm)
+    names = ([set_head] if set_head and set_head != NONE else []) + [n for n in set_eyes if n != NONE]
     missing = [n for n in names if n not in arm.data.bones]
     if not missing:
         return []
