@@ -54,11 +54,12 @@ def character_meshes(obj, selected=None, scene=None) -> list:
     return [o for o in pool if o is not obj and o.type == "MESH" and _keys_of(o) and _armature_of(o) == rig]
 
 
-def line_actions(line_id: str):
-    """(Key, action) of every action of a line placed in some shape-key NLA."""
-    if not line_id:
-        return []
-    out = []
+def actions_of_lines(line_ids) -> dict:
+    """{line id: [(Key, action) of every action of that line placed in some shape-key NLA]}, in one pass."""
+    wanted = {i for i in line_ids if i}
+    out: dict = {}
+    if not wanted:
+        return out
     for key in bpy.data.shape_keys:
         anim = key.animation_data
         if anim is None:
@@ -67,18 +68,25 @@ def line_actions(line_id: str):
         for track in anim.nla_tracks:
             for strip in track.strips:
                 a = strip.action
-                if a is not None and a.get(PROP_LINE) == line_id and a.name_full not in seen:
+                line_id = a.get(PROP_LINE) if a is not None else None
+                if isinstance(line_id, str) and line_id in wanted and a.name_full not in seen:
                     seen.add(a.name_full)
-                    out.append((key, a))
+                    out.setdefault(line_id, []).append((key, a))
     return out
+
+
+def line_actions(line_id: str):
+    """(Key, action) of every action of a line placed in some shape-key NLA."""
+    return actions_of_lines({line_id}).get(line_id, [])
 
 
 def follower_clips(face, clips) -> list:
     """For the glTF export: the character's other meshes that follow ``face``'s lines, each as (mesh, [(clip
     name, its follower action of that line)]), for the (clip name, line action) ``clips``."""
     by_mesh: dict = {}
+    placed = actions_of_lines(action.get(PROP_LINE, "") for _name, action in clips)
     for name, action in clips:
-        for key, follower in line_actions(action.get(PROP_LINE, "")):
+        for key, follower in placed.get(action.get(PROP_LINE, ""), ()):
             if follower == action or follower.get(PROP_FOLLOWS) != face.name:
                 continue
             mesh = bpy.data.objects.get(follower.get(lines.PROP_OBJECT, ""))
