@@ -77,9 +77,10 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
     if fine and len(segs) > 1:
         from .fine import fine_frames, refine_boundaries
+        from .pauses import insert_pauses
         from .placement import place
         from .reduced import choose
 
         ff = fine_frames(samples, sample_rate)
-        segs = choose(refine_boundaries(segs, ff, place), ff)
+        segs = choose(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
     return segs

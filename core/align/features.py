@@ -165,8 +165,8 @@ def _with_tail(blocks: Iterator[np.ndarray], pad: int) -> Iterator[np.ndarray]:
     yield np.zeros(pad, np.float32)  # the last frames see zeros past the end
 
 
-def speech_mask(energy: np.ndarray) -> np.ndarray:
-    """Frames louder than an adaptive threshold between the noise floor and the speech level."""
+def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
+    """Frames louder than an adaptive threshold ``share`` of the way from the noise floor to the speech level."""
     if energy.size == 0:
         return np.zeros(0, bool)
     top = float(np.percentile(energy, 95))
@@ -178,7 +178,7 @@ def speech_mask(energy: np.ndarray) -> np.ndarray:
     if live.size >= 10 and top - float(np.percentile(live, 5)) >= 20.0:
         floor = float(np.percentile(live, 5))
     floor = max(floor, top - 70.0)
-    threshold = floor + max(0.3 * (top - floor), 6.0)
+    threshold = floor + max(share * (top - floor), 6.0)
     loud = energy > threshold
     # close 1–2 frame gaps and drop isolated clicks
     k = np.convolve(loud.astype(np.int8), np.ones(5, np.int8), "full")[2:-2]  # ("same" pads short input to 5)

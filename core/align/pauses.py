@@ -1,0 +1,62 @@
+"""Pauses the first pass left out: a quiet stretch where one word meets the next, inside the phones either side
+(not a stop's closure or a weak fricative), becomes a silence of its own."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .features import speech_mask
+from .fine import FineFrames
+from .sphinx import Segment
+
+# phones whose own span is never searched: a stop's quiet part is its closure, a weak fricative is quiet itself
+# (on the tuning speakers a pause cut into th- and f-initial words)
+QUIET_PHONES = frozenset("b d g k p t dx ch jh f th v dh hh".split())
+# frames below this share of the way from the line's floor to its speech level are quiet (tuning speakers: 0.2 and
+# 0.3 each place a few boundaries worse); quiet runs of MIN_PAUSE s or more become pauses (0.03–0.1 tried)
+QUIET = 0.25
+MIN_PAUSE = 0.04
+KEEP = 0.02             # s: what each phone keeps of its own either side of the pause
+
+
+def insert_pauses(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
+    """Between two phones of different words, the longest quiet run of at least MIN_PAUSE inside them (a stop
+    keeps its span) becomes a ``sil``; each phone keeps at least KEEP."""
+    out = list(segs)
+    if ff.energy.size == 0:
+        return out
+    quiet = ~speech_mask(ff.energy, QUIET)
+    k = 1
+    while k < len(out):
+        a, b = out[k - 1], out[k]
+        if a.phone == "sil" or b.phone == "sil" or a.word is None or b.word is None or a.word == b.word:
+            k += 1
+            continue
+        lo = a.end if a.phone in QUIET_PHONES else a.start + KEEP
+        hi = b.start if b.phone in QUIET_PHONES else b.end - KEEP
+        run = _longest(quiet, ff, lo, hi)
+        if run is None or run[1] - run[0] < MIN_PAUSE:
+            k += 1
+            continue
+        s, e = run
+        out[k - 1:k + 1] = [Segment(a.phone, a.start, s, a.word), Segment("sil", s, e, None),
+                            Segment(b.phone, e, b.end, b.word)]
+        k += 2
+    return out
+
+
+def _longest(quiet: np.ndarray, ff: FineFrames, lo: float, hi: float) -> tuple[float, float] | None:
+    """(start, end) in s of the longest run of quiet frames whose centres lie in lo..hi."""
+    k0, k1 = max(ff.frame(lo), 0), min(ff.frame(hi), quiet.size - 1)
+    if k1 - k0 < 2:
+        return None
+    q = quiet[k0:k1 + 1]
+    d = np.diff(np.concatenate(([0], q.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if starts.size == 0:
+        return None
+    j = int(np.argmax(ends - starts))
+    s, e = float(ff.time(k0 + starts[j])), float(ff.time(k0 + ends[j] - 1))
+    return max(s, lo), min(e, hi)
