@@ -23,9 +23,13 @@ MIN_PHONE = 0.01        # s: no boundary moves closer than this to its phone's o
 # human speech (the first state of its speech models soaks up the quiet before).
 ONSET_RISE = 0.35
 ONSET_REACH = 0.06
-# … and speech before a silence ends where the energy falls below END_FALL of the way (first pass: ~20 ms late)
+# … and speech before a silence ends where the energy falls below END_FALL of the way from the last phone's peak
+# (within END_PEAK before the first pass's end) to the silence's floor, within END_REACH of the first pass
+# (~20 ms late as a rule, but up to 250 ms over a breath or a fading tail at the end of a line: on the tuning
+# speakers END_PEAK 0.12 → 0.3 s and END_REACH 0.1 → 0.2 s raised viseme agreement 86.1 → 86.8 %)
 END_FALL = 0.5
-END_REACH = 0.1
+END_REACH = 0.2
+END_PEAK = 0.3
 # s added to a boundary between phones of these classes (previous, next): where the first pass's boundaries sit
 # against hand labels, fitted on the six tuning speakers of the human set (the check speakers untouched): the
 # median offset per class pair, then each pair with ≥ 10 boundaries moved by the shift (2.5 ms grid) that puts the
@@ -152,8 +156,8 @@ def speech_onsets(labels: Sequence[str], starts: np.ndarray, end: float, ff: Fin
 
 
 def speech_ends(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineFrames) -> np.ndarray:
-    """Each silence after speech starts where the energy has fallen END_FALL of the way from the speech's peak
-    to the silence's floor."""
+    """Each silence after speech starts where the energy has fallen END_FALL of the way from the peak of the phone
+    before it to the silence's floor."""
     out = np.array(starts, np.float64)
     e, n = ff.energy, ff.energy.size
     for i in range(1, len(labels)):
@@ -165,7 +169,7 @@ def speech_ends(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineF
         if lo_t >= hi_t:
             continue
         lo, hi = max(ff.frame(max(t - END_REACH, lo_t)), 0), min(ff.frame(min(t + END_REACH, hi_t)), n - 1)
-        top_lo = max(ff.frame(t - 0.12), 0)
+        top_lo = max(ff.frame(max(t - END_PEAK, out[i - 1])), 0)   # the last phone's own peak
         quiet_lo, quiet_hi = ff.frame(t), min(ff.frame(sil_end), n)
         if hi <= lo or hi <= top_lo or quiet_hi <= quiet_lo + 1:
             continue

@@ -29,6 +29,15 @@ def test_speech_after_and_before_a_silence_is_placed_by_its_energy():
     assert all(a.end == b.start for a, b in zip(out, out[1:]))
 
 
+def test_a_line_that_fades_into_a_breath_ends_where_its_last_phone_falls_away():
+    """The first pass ran the last phone 150 ms on over a faint tail (a breath, room noise) before the silence:
+    the end is found from the phone's own peak, not from the tail's."""
+    x = np.concatenate([_quiet(0.3), _tone(0.3, 220), _tone(0.15, 3000, 0.0005), _quiet(0.4)])
+    segs = [Segment("sil", 0.0, 0.3, None), Segment("aa", 0.3, 0.75, 0), Segment("sil", 0.75, 1.15, None)]
+    out = fine.refine_boundaries(segs, fine.fine_frames(x, SR))
+    assert out[2].start == pytest.approx(0.6, abs=0.015), out
+
+
 @pytest.mark.parametrize("start", [0.294, 0.314])
 def test_a_boundary_between_phones_moves_to_the_spectral_change_nearby(start):
     noise = np.random.default_rng(2).normal(0, 0.1, int(0.6 * SR))
