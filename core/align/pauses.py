@@ -1,5 +1,5 @@
 """Pauses the first pass left out: a quiet stretch where one word meets the next, inside the phones either side
-(not a stop's closure or a weak fricative), becomes a silence of its own."""
+(vowels, strong fricatives and glides; not a stop's closure), becomes a silence of its own."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from .features import speech_mask
 from .fine import FineFrames
 from .sphinx import Segment
 
-# phones whose own span is never searched: a stop's quiet part is its closure, a weak fricative is quiet itself
-# (on the tuning speakers a pause cut into th- and f-initial words)
-QUIET_PHONES = frozenset("b d g k p t dx ch jh f th v dh hh".split())
+# phones whose own span is never searched: a stop's quiet part is its closure; a weak fricative, a nasal murmur or
+# a dark l can be as quiet as a pause (on the tuning speakers a pause cut into th- and f-initial words and an l)
+QUIET_PHONES = frozenset("b d g k p t dx ch jh f th v dh hh l m n ng".split())
 # frames below this share of the way from the line's floor to its speech level are quiet (tuning speakers: 0.2 and
 # 0.3 each place a few boundaries worse); quiet runs of MIN_PAUSE s or more become pauses (0.03–0.1 tried)
 QUIET = 0.25
