@@ -98,6 +98,8 @@ def candidates(feats: np.ndarray, ff: FineFrames, t: float, left: tuple[float, f
 # fit_placement.py). Of the 1614 tuning boundaries this stage places, 81.5 % are within 20 ms left where they
 # are, 83.5 % placed by weights fitted without their speaker; on the whole line (tests/eval/human.py) within
 # 20 ms went 82.4 → 84.7 % tuning and 84.2 → 84.9 % check against the spectral snap it replaces
+# (refitted with the pauses of core/align/pauses.py in place: leaving a speaker out 83.95 % as before, the whole
+# line no better on the tuning speakers, 85.0 → 84.9 % on the check ones; these weights kept)
 WEIGHTS = np.array([
     (0.053, -0.182, 0.100, 0.110, 0.070, 0.042, -0.089, 0.078, 0.079, 0.101,
      0.061, 0.109, 0.107, 0.077, -0.022, 0.117, 0.097, 0.152, 0.055, 0.075),

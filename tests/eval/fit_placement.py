@@ -19,7 +19,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
 import human  # noqa: E402  (makes this checkout importable as expressive_speech)
 
-from expressive_speech.core.align import fine, placement, sphinx  # noqa: E402
+from expressive_speech.core.align import fine, pauses, placement, sphinx  # noqa: E402
 from expressive_speech.core.align.english import refine  # noqa: E402
 from expressive_speech.core.audio import read_audio  # noqa: E402
 from expressive_speech.core.phonemes import load_phoneset  # noqa: E402
@@ -33,8 +33,8 @@ def boundaries(u: dict, phoneset) -> list[dict]:
     fp = sphinx.first_pass(samples, sr, parse(read_transcript(None, u["txt"])), phoneset)
     if fp is None:
         return []
-    segs = refine(samples, sr, fp.segments, fine=False)
     ff = fine.fine_frames(samples, sr)
+    segs = pauses.insert_pauses(refine(samples, sr, fp.segments, fine=False), ff)
     labels, end = [s.phone for s in segs], segs[-1].end
     starts = fine.speech_onsets(labels, np.array([s.start for s in segs]), end, ff)
     starts = fine.transition_offsets(labels, starts, end)
