@@ -14,6 +14,11 @@ from .sphinx import RATE, Segment, first_pass
 # s: longer recordings keep the eSpeak-reference aligner (chunked, measured at ≥ 50× real time and < 1 GB for an
 # hour); PocketSphinx aligns a file in one piece, not yet measured beyond a few minutes
 MAX_SECONDS = 120.0
+# sub-states per phone of the re-segmentation on a recording: one model per phone places the human set's tuning
+# speakers' boundaries better than an onset and an offset part (within 20 ms 85.4 → 85.9 %, onset p90 34.8 →
+# 33.1 ms, viseme 86.8 → 87.0 %; 4 of the 6 speakers gain, one loses 0.7 points); 3 did worse. The eSpeak-reference
+# aligner keeps 2, fitted on synthetic voices
+RESEGMENT_STATES = 1
 NO_PATH = ("the transcript may not match the audio: PocketSphinx's model of English speech found no way to say "
            "it in this recording (timed by the eSpeak-reference aligner instead); check the text")
 
@@ -73,7 +78,7 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         feats = features(samples, sample_rate)
         starts = np.array([s.start for s in segs])
         ends = np.array([s.end for s in segs])
-        ns, ne = resegment(feats.mfcc, [s.phone for s in segs], starts, ends, FRAME)
+        ns, ne = resegment(feats.mfcc, [s.phone for s in segs], starts, ends, FRAME, RESEGMENT_STATES)
         ns[0], ne[-1] = 0.0, segs[-1].end
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
     if fine and len(segs) > 1:

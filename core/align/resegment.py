@@ -20,11 +20,12 @@ MIN_FRAMES = 6         # frames a phone id needs to get a model of its own (else
 VAR_FLOOR = 0.05       # × the utterance variance
 
 
-def _states(labels: Sequence[str], starts: np.ndarray, ends: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
-    """Sub-states (label, part) with their frame ranges, each phone split evenly."""
+def _states(labels: Sequence[str], starts: np.ndarray, ends: np.ndarray,
+            states: int) -> tuple[list, np.ndarray, np.ndarray]:
+    """Sub-states (label, part) with their frame ranges, each phone split evenly into ``states``."""
     names, lo, hi = [], [], []
     for lab, s, e in zip(labels, starts, ends):
-        k = 1 if lab == "sil" else STATES
+        k = 1 if lab == "sil" else states
         edges = np.linspace(s, e, k + 1)
         for part in range(k):
             names.append((lab, part))
@@ -115,13 +116,14 @@ def _viterbi(x: np.ndarray, names: list, models: dict, broad: tuple, wlo: np.nda
 
 
 def resegment(x: np.ndarray, labels: Sequence[str], starts: np.ndarray, ends: np.ndarray,
-              frame: float) -> tuple[np.ndarray, np.ndarray]:
+              frame: float, states: int = STATES) -> tuple[np.ndarray, np.ndarray]:
     """Re-segment phones ``labels`` (times ``starts``/``ends`` in s, contiguous, covering ``x``'s frames) on
-    the feature rows ``x``; returns new (starts, ends) in s. Falls back to the input where no path exists."""
+    the feature rows ``x``, each phone ``states`` sub-states; returns new (starts, ends) in s. Falls back to the
+    input where no path exists."""
     t_total = x.shape[0]
     if t_total < 4 or len(labels) == 0:
         return starts, ends
-    names, lo, hi = _states(labels, np.asarray(starts) / frame, np.asarray(ends) / frame)
+    names, lo, hi = _states(labels, np.asarray(starts) / frame, np.asarray(ends) / frame, states)
     cur_lo, cur_hi = lo.copy(), hi.copy()
     for _ in range(ITERATIONS):
         models, gmu, gvar = _models(x, names, cur_lo, cur_hi)
@@ -138,7 +140,7 @@ def resegment(x: np.ndarray, labels: Sequence[str], starts: np.ndarray, ends: np
     out_s, out_e = [], []
     k = 0
     for lab in labels:
-        parts = 1 if lab == "sil" else STATES
+        parts = 1 if lab == "sil" else states
         out_s.append(cur_lo[k] * frame)
         out_e.append(cur_hi[k + parts - 1] * frame)
         k += parts

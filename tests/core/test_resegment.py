@@ -1,6 +1,7 @@
 """The second alignment pass: boundaries move to where the audio's own spectra change, within its band."""
 
 import numpy as np
+import pytest
 
 from expressive_speech.core.align import resegment as rs
 
@@ -10,7 +11,8 @@ def _segments(rng, lengths, dims=6):
     return np.concatenate([m + rng.standard_normal((n, dims)) * 0.5 for m, n in zip(means, lengths)])
 
 
-def test_boundaries_move_to_the_spectral_change_within_the_band():
+@pytest.mark.parametrize("states", [1, 2])   # one model per phone (recordings) or an onset and offset part
+def test_boundaries_move_to_the_spectral_change_within_the_band(states):
     rng = np.random.default_rng(4)
     lengths = [30, 24, 40, 18, 36, 30]
     x = _segments(rng, lengths).astype(np.float16)
@@ -19,7 +21,7 @@ def test_boundaries_move_to_the_spectral_change_within_the_band():
     labels = ["sil", "aa", "s", "iy", "m", "sil"]
     off = np.array([0, 2, -3, 3, -2, 0, 0])  # the warp's boundaries, a few frames off (not the file's edges)
     given = (true + off) * frame
-    starts, ends = rs.resegment(x, labels, given[:-1], given[1:], frame)
+    starts, ends = rs.resegment(x, labels, given[:-1], given[1:], frame, states)
     assert np.allclose(starts, true[:-1] * frame) and np.allclose(ends, true[1:] * frame)
 
 
