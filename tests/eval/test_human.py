@@ -7,14 +7,14 @@ import pytest
 from . import human_confidence
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
-# (tune floor, check floor) — reached: onset 5.3 / 5.6 ms, p90 36.7 / 44.3 ms, within 20 ms 85.0 / 85.0 %, viseme
-# 85.9 / 84.4 %; issue 11's target in the comment (the check speakers' onset p90 was 40.8 ms before the placement
-# scorer: 26 of their onsets moved > 10 ms nearer, 13 further, and the tail went up; leaving each tuning speaker
-# out of the fit in turn gives 35.2 ms on the tuning speakers)
-ONSET_MEDIAN_MS = (7.0, 7.5)       # target ≤ 12 ms
-ONSET_P90_MS = (39.0, 46.0)        # target ≤ 40 ms
-WITHIN_20MS = (0.84, 0.84)         # target ≥ 85 % of phone boundaries
-VISEME = (0.85, 0.835)             # target ≥ 85 % of 30 fps frames
+# (tune floor, check floor) — reached: onset 5.1 / 5.9 ms, p90 33.1 / 41.3 ms, within 20 ms 85.9 / 85.1 %, viseme
+# 87.0 / 85.05 %; issue 11's target in the comment (the check speakers' onset p90 is still above it: 18 of their 170
+# words more than 40 ms off, a mix of kinds none of which the tuning speakers show often enough to fix; before the
+# pauses, the line ends and the one-state re-segmentation it was 44.3 ms with 20)
+ONSET_MEDIAN_MS = (6.0, 7.0)       # target ≤ 12 ms
+ONSET_P90_MS = (35.0, 43.0)        # target ≤ 40 ms
+WITHIN_20MS = (0.855, 0.845)       # target ≥ 85 % of phone boundaries
+VISEME = (0.865, 0.845)            # target ≥ 85 % of 30 fps frames
 
 
 @pytest.fixture(scope="module")
