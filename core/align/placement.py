@@ -66,19 +66,27 @@ def _core(ff: FineFrames, a: float, b: float) -> np.ndarray:
 
 
 def sides(ff: FineFrames, ks: np.ndarray, left: tuple[float, float], right: tuple[float, float],
-          w: int) -> np.ndarray:
-    """Per candidate frame: how much the ``w`` frames before it sound like the middle of the phone on the left
-    and the ``w`` after like the one on the right (differences of cepstral distances)."""
+          widths: Sequence[int] = (4, 8)) -> np.ndarray:
+    """Per candidate frame (rows) and width ``w`` (columns): how much the ``w`` frames before it sound like the
+    middle of the phone on the left and the ``w`` after like the one on the right (differences of cepstral
+    distances). The distances are computed once, over the widest reach."""
     a, b = _core(ff, *left), _core(ff, *right)
     n = ff.ceps.shape[0]
-    lo, hi = max(int(ks.min()) - w, 0), min(int(ks.max()) + w, n)
-    c = ff.ceps[lo:hi]
-    side = np.linalg.norm(c - a, axis=1) - np.linalg.norm(c - b, axis=1)   # > 0: more like the right
-    cs = np.concatenate(([0.0], np.cumsum(side)))
-    k = ks - lo
-    before = (cs[np.clip(k, 0, side.size)] - cs[np.clip(k - w, 0, side.size)]) / w
-    after = (cs[np.clip(k + w, 0, side.size)] - cs[np.clip(k, 0, side.size)]) / w
-    return (after - before) / (np.linalg.norm(a - b) + 1e-6)
+    top = max(widths)
+    lo_all, hi_all = max(int(ks.min()) - top, 0), min(int(ks.max()) + top, n)
+    c = ff.ceps[lo_all:hi_all]
+    side_all = np.linalg.norm(c - a, axis=1) - np.linalg.norm(c - b, axis=1)   # > 0: more like the right
+    scale = np.linalg.norm(a - b) + 1e-6
+    out = np.empty((ks.size, len(widths)))
+    for j, w in enumerate(widths):
+        lo, hi = max(int(ks.min()) - w, 0), min(int(ks.max()) + w, n)
+        side = side_all[lo - lo_all:hi - lo_all]
+        cs = np.concatenate(([0.0], np.cumsum(side)))
+        k = ks - lo
+        before = (cs[np.clip(k, 0, side.size)] - cs[np.clip(k - w, 0, side.size)]) / w
+        after = (cs[np.clip(k + w, 0, side.size)] - cs[np.clip(k, 0, side.size)]) / w
+        out[:, j] = (after - before) / scale
+    return out
 
 
 def candidates(feats: np.ndarray, ff: FineFrames, t: float, left: tuple[float, float],
@@ -90,7 +98,7 @@ def candidates(feats: np.ndarray, ff: FineFrames, t: float, left: tuple[float, f
     ks = ks[(ks >= 0) & (ks < feats.shape[0])]
     ts = ff.time(ks)
     d = (ts - t) / SCALE
-    return ts, np.column_stack([d, d * d, feats[ks], sides(ff, ks, left, right, 4), sides(ff, ks, left, right, 8)])
+    return ts, np.column_stack([d, d * d, feats[ks], sides(ff, ks, left, right, (4, 8))])
 
 
 # weights per GROUPS row, per FEATURES column: a softmax over each boundary's candidates fitted to put the hand

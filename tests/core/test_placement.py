@@ -36,7 +36,7 @@ def test_a_boundary_moves_to_where_one_sound_becomes_the_other(start):
 def test_the_neighbour_likeness_peaks_at_the_change():
     ff = fine.fine_frames(_dull_then_hiss(0.3), SR)
     ks = np.arange(ff.frame(0.25), ff.frame(0.35))
-    s = placement.sides(ff, ks, (0.0, 0.3), (0.3, 0.6), 8)
+    s = placement.sides(ff, ks, (0.0, 0.3), (0.3, 0.6), (8,))[:, 0]
     assert abs(float(ff.time(ks[int(np.argmax(s))])) - 0.3) <= 0.005
     assert s.max() > 0.5 and s.min() < s.max() / 2
 
