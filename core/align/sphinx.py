@@ -42,7 +42,6 @@ MAX_VARIANTS = 8
 # 0.12 → 0.09 s; the human set and the confidence rates as with every frame (README). The word pass at ds=2
 # lost 2 points of viseme agreement
 STATE_DS = 2
-PRIME = 0.5             # s: see _state_pass (the whole audio through the front end: the same scores, 6x the time)
 SEED = "expressive_speech_seed"  # the one word of the dictionary file the decoder starts from
 _TOKEN = re.compile(r"[a-z0-9]+(?:'[a-z0-9]+)*'?")
 _lock = threading.RLock()
@@ -203,16 +202,19 @@ def _state_decoder():
 
 
 def _state_pass(dec, data: bytes):
-    """The state pass of the word pass ``dec`` has just run, on the state decoder, which first decodes the seed
-    word over the audio's last PRIME s: a state pass never clears the senones it scores (each frame's scores
-    are relative to the best of them), and that short pass replaces the previous line's set with a small one
-    and leaves the front end's noise estimate where the word pass left ``dec``'s, as on one decoder (the
-    confidence rules were calibrated on scores measured so)."""
+    """The state pass of the word pass ``dec`` has just run, on the state decoder: that decoder first sees the
+    audio as ``dec`` has. A state pass never clears the senones it scores (each frame's scores are relative to
+    the best of them), so a few frames over the seed word replace the previous line's set (on one decoder the
+    word pass did that); the audio through its front end alone sets its noise estimate (the confidence rules
+    were calibrated on scores measured so)."""
     states = _state_decoder()
     alignment = dec.get_alignment()
     try:
         states.set_align_text(SEED)
-        _run(states, data[-int(PRIME * RATE) * 2:])
+        _run(states, data[:5 * 2 * 160])
+        states.start_utt()
+        states.process_raw(data, no_search=True, full_utt=True)
+        states.end_utt()
     except RuntimeError:    # no path over the seed word is no matter: the frames were scored
         pass
     states.set_alignment(alignment)
