@@ -37,11 +37,6 @@ TOPN = 5
 # pronunciations offered per token, the dictionary's and reduced variants; the acoustic model picks one (human
 # set: viseme agreement +0.6 points on the tuning and the check speakers)
 MAX_VARIANTS = 8
-# the state pass (phones and states within the word pass's words) runs on a second decoder that scores the
-# model's Gaussians on every second frame only (PocketSphinx's ds=2): PocketSphinx's share of a 2.9 s line
-# 0.12 → 0.09 s; the human set and the confidence rates as with every frame (README). The word pass at ds=2
-# lost 2 points of viseme agreement
-STATE_DS = 2
 SEED = "expressive_speech_seed"  # the one word of the dictionary file the decoder starts from
 _TOKEN = re.compile(r"[a-z0-9]+(?:'[a-z0-9]+)*'?")
 _lock = threading.RLock()
@@ -166,60 +161,25 @@ def reduced_variants(prons: Sequence[tuple[str, ...]], cap: int = MAX_VARIANTS) 
     return out
 
 
-def _load(**options):
-    from pocketsphinx import Decoder
-
-    fd, seed = tempfile.mkstemp(suffix=".dict", prefix="expressive-speech-")
-    with os.fdopen(fd, "w") as f:   # the decoder wants a dictionary file to start from
-        f.write(f"{SEED} AH\n")
-    try:
-        return Decoder(hmm=os.path.join(_model_dir(), "en-us"), dict=seed, lm=None, samprate=RATE,
-                       bestpath=False, topn=TOPN, loglevel="FATAL", **options)
-    except RuntimeError as exc:
-        raise BackendError(f"PocketSphinx could not load its English model: {exc}") from None
-    finally:
-        os.unlink(seed)
-
-
 def _decoder():
     """One PocketSphinx decoder per process: its model, no language model, words added as transcripts need them."""
     dec = _state.get("decoder")
     if dec is None:
-        dec = _load()
+        from pocketsphinx import Decoder
+
+        fd, seed = tempfile.mkstemp(suffix=".dict", prefix="expressive-speech-")
+        with os.fdopen(fd, "w") as f:   # the decoder wants a dictionary file to start from
+            f.write(f"{SEED} AH\n")
+        try:
+            dec = Decoder(hmm=os.path.join(_model_dir(), "en-us"), dict=seed, lm=None, samprate=RATE,
+                          bestpath=False, topn=TOPN, loglevel="FATAL")
+        except RuntimeError as exc:
+            raise BackendError(f"PocketSphinx could not load its English model: {exc}") from None
+        finally:
+            os.unlink(seed)
         _state["decoder"] = dec
         _state["words"] = {}
     return dec
-
-
-def _state_decoder():
-    """The decoder of the state pass: the word pass's alignment is handed to it (its words, silences and
-    pronunciations), the model scored on every STATE_DS-th frame."""
-    dec = _state.get("state decoder")
-    if dec is None:
-        dec = _load(ds=STATE_DS)
-        _state["state decoder"] = dec
-    return dec
-
-
-def _state_pass(dec, data: bytes):
-    """The state pass of the word pass ``dec`` has just run, on the state decoder: that decoder first sees the
-    audio as ``dec`` has. A state pass never clears the senones it scores (each frame's scores are relative to
-    the best of them), so a few frames over the seed word replace the previous line's set (on one decoder the
-    word pass did that); the audio through its front end alone sets its noise estimate (the confidence rules
-    were calibrated on scores measured so)."""
-    states = _state_decoder()
-    alignment = dec.get_alignment()
-    try:
-        states.set_align_text(SEED)
-        _run(states, data[:5 * 2 * 160])
-        states.start_utt()
-        states.process_raw(data, no_search=True, full_utt=True)
-        states.end_utt()
-    except RuntimeError:    # no path over the seed word is no matter: the frames were scored
-        pass
-    states.set_alignment(alignment)
-    _run(states, data)
-    return states.get_alignment()
 
 
 def _register(dec, token: str, prons: Sequence[tuple[str, ...]]) -> str:
@@ -290,8 +250,9 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         try:
             dec.set_align_text(" ".join(names))
             _run(dec, data)
-            dec.set_alignment()     # the word pass's words and silences, their phones and states not yet timed
-            alignment = _state_pass(dec, data)
+            dec.set_alignment()
+            _run(dec, data)
+            alignment = dec.get_alignment()
         except RuntimeError:
             return None
         if alignment is None:

@@ -97,7 +97,6 @@ def bench_line(rules: RuleBook) -> None:
     sphinx.lookup("please")
     t1 = time.perf_counter()
     sphinx._decoder()
-    sphinx._state_decoder()
     t2 = time.perf_counter()
     align_recording(script, rules.phoneset, take.samples, take.sample_rate, language="en-us")
     t3 = time.perf_counter()
