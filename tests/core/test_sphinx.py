@@ -99,6 +99,21 @@ def test_a_wrong_transcript_says_it_may_not_match(take, text, wrong):
 
 
 @needs_sphinx
+@pytest.mark.parametrize("text, voice", [
+    ("Could you please bring me a cup of warm milk before you leave for work tomorrow morning?", "en-us+f3"),
+    ("Round the rugged rocks the ragged rascal ran, while everyone watched from the bridge.", "en-gb"),
+    ("If the weather stays fine, we will walk along the river and have lunch at the old mill.", "en-gb"),
+    ("My grandmother kept seven yellow birds in a cage beside the kitchen window.", "en-us+m3"),
+])
+def test_correct_lines_in_other_voices_do_not_say_they_may_not_match(text, voice):
+    """The confidence rules read PocketSphinx's scores as calibrated: a state pass scoring every second frame
+    (ds=2, tried for speed) scored eSpeak's lines ~20 % lower and said "may not match" on all four."""
+    _, take = speak(text, Settings(voice=voice, rate=160), RuleBook.load())
+    utt = align_recording(parse(text), load_phoneset(), take.samples, take.sample_rate, language="en-us")
+    assert not [w for w in utt.warnings if w.startswith("the transcript may not match the audio")], utt.warnings
+
+
+@needs_sphinx
 def test_a_long_recording_with_a_two_word_transcript_says_where_the_rest_is():
     """52 s of speech, two words typed: the warning says the transcript covers only part and where the rest is."""
     from expressive_speech.core.align.confidence import uncovered  # noqa: F401  (the module under test)
