@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import BackendError
 from ..phonemes import PhoneSet
 from ..script import Script
+from .connected import connected_variants
 
 RATE = 16000
 FRAME = 0.01            # s: PocketSphinx's frame step
@@ -239,8 +240,9 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         dec = _decoder()
         names = []
         kept = []
-        for tok, w in toks:
-            prons = (variants or {}).get(tok) or reduced_variants(pronunciations(tok, phoneset))
+        said = connected_variants([pronunciations(tok, phoneset) for tok, _ in toks], [tok for tok, _ in toks])
+        for (tok, w), own in zip(toks, said):
+            prons = (variants or {}).get(tok) or reduced_variants(own)
             if prons:
                 names.append(_register(dec, tok, prons))
                 kept.append(w)

@@ -133,3 +133,17 @@ def test_reduced_vowels_are_offered_as_alternates():
     many = sphinx.reduced_variants([("ah",) * 6], cap=5)
     assert len(many) == 5 and many[0] == ("ah",) * 6
     assert sphinx.reduced_variants([("s", "iy")]) == [("s", "iy")]
+
+
+@needs_sphinx
+def test_weak_forms_of_function_words_are_offered_after_the_dictionarys():
+    from expressive_speech.core.align.connected import connected_variants
+
+    words = ["had", "your", "bread", "and", "none"]
+    prons = [sphinx.lookup(w) for w in words[:4]] + [[]]
+    out = connected_variants(prons, words)
+    assert out[0] == prons[0] and out[2] == prons[2]    # no weak form: the dictionary's alone
+    assert out[1][:len(prons[1])] == prons[1] and ("y", "er") in out[1]
+    assert ("ah", "n") in out[3] and ("n",) in out[3]
+    assert out[4] == []                                   # nothing to say stays nothing
+    assert all(p for alts in out for p in alts) and all(len(set(a)) == len(a) for a in out)
