@@ -22,8 +22,9 @@ RATE = 16000
 FRAME = 0.01            # s: PocketSphinx's frame step
 # s of quiet added before and after the audio: a recording that starts with its first word (or a breath) still
 # gets the leading silence the model expects, so the first word is not stretched back to the file's start (0.15 s
-# does that as well as 0.3 s did on the human set, and is 9 % fewer frames to decode on a 3 s line)
-PAD = 0.15
+# is 9 % fewer frames on a 3 s line, but after the pauses and weak forms the tuning speakers' onset p90 rose 31.8 →
+# 32.8 ms and boundaries within 20 ms fell 86.4 → 86.0 %)
+PAD = 0.3
 # s added to every boundary: a frame's analysis window is centred 12.5 ms past its start; on the tuning speakers
 # PocketSphinx's boundaries came out 7.5 ms early (median) against hand labels
 OFFSET = 0.0075
