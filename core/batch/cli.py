@@ -80,13 +80,14 @@ def main(argv: list[str]) -> int:
     early = None  # local workers start while the manifest is validated (a bad manifest stops them unused); one of
     # them checks the voices and rigs, so this process never loads the pipeline
     try:
-        from .checks import validate_lines
         from .runner import TEXT_CHUNK, InlinePool, ProcessPool, default_jobs, run_batch
 
-        config = config_from(args)
-        if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:
-            early = ProcessPool(args.jobs or default_jobs())
+        if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:  # first: the workers'
+            early = ProcessPool(args.jobs or default_jobs())  # start is the longest wait of a short run
             early.start_workers()
+        from .checks import validate_lines
+
+        config = config_from(args)
         counts = validate_lines(args.manifest, config, early.call if early is not None else None)
         kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
         if args.dry_run:

@@ -7,8 +7,7 @@ import os
 import sys
 import time
 from collections import deque
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import Future
 from pathlib import Path
 
 from .config import BatchConfig, environment_digest
@@ -61,6 +60,9 @@ class ProcessPool:
         if sys.platform.startswith("linux"):  # workers forked from one clean, single-threaded preloaded process
             self._context = multiprocessing.get_context("forkserver")
             self._context.set_forkserver_preload([__name__.rpartition(".")[0] + ".preload"])
+            from multiprocessing import forkserver
+
+            forkserver.ensure_running()  # its preload starts now, while this process imports and validates
         else:  # macOS, Windows: fresh interpreters (run_job and _warm are top-level, so spawn-safe)
             self._context = multiprocessing.get_context("spawn")
         self._pool = self._start()
@@ -80,7 +82,9 @@ class ProcessPool:
 
         threading.Thread(target=start, name="expressive-speech-workers", daemon=True).start()
 
-    def _start(self) -> ProcessPoolExecutor:
+    def _start(self):
+        from concurrent.futures import ProcessPoolExecutor  # after the forkserver's start: it costs ~20 ms
+
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
 
     def call(self, fn, *args):
@@ -88,6 +92,8 @@ class ProcessPool:
         return self._pool.submit(fn, *args).result()
 
     def _submit(self, fn, *args) -> Future:
+        from concurrent.futures.process import BrokenProcessPool
+
         try:
             return self._pool.submit(fn, *args)
         except BrokenProcessPool:
@@ -117,6 +123,8 @@ class ProcessPool:
         return futures
 
     def retry(self, job: Job, exc: BaseException) -> Future | None:
+        from concurrent.futures.process import BrokenProcessPool
+
         if not isinstance(exc, BrokenProcessPool) or job.id in self._retried:
             return None
         self._retried.add(job.id)
