@@ -179,6 +179,12 @@ def chunk_size(remaining: int, workers: int, most: int) -> int:
     return max(1, min(most, remaining // (4 * workers)))
 
 
+def _cost(entry: list) -> tuple[int, int]:
+    """A line's expected work, to sort by: a recording's bytes (aligning it costs most), then the text's length."""
+    job = entry[1]
+    return (len(job.audio[1]) if job.audio else 0, len(job.text or ""))
+
+
 def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
               progress: bool = True, window: int | None = None, chunk: int = 1) -> tuple[Report, dict]:
     """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
@@ -194,6 +200,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     pending: deque[list] = deque()  # [line, job, future] in manifest order; future None: skipped, unchanged
     queued: list[list] = []         # lines read but not yet sent: they go to a worker as one task
     window = window or max(2, 4 * workers * chunk)
+    tail = 4 * workers if workers > 1 else 0  # the last lines wait until all are read, then go longest first,
+    held: list[list] = []                     # so no worker ends the run alone on a long line
     read = 0
     written: set[str] = set()
     duplicates = 0
@@ -207,6 +215,11 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
         for entry, future in zip(queued, futures):
             entry[2] = future
         queued.clear()
+
+    def release() -> None:
+        for entry in sorted(held, key=_cost, reverse=True):  # stable: equal costs keep the manifest's order
+            entry[2] = pool.submit(entry[1])
+        held.clear()
 
     def finish() -> None:
         nonlocal duplicates
@@ -254,14 +267,21 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
                 pending.append([line, job, None])
             else:
                 pending.append([line, job, None])
+                if total - tail < read <= total:
+                    send()  # the lines before it, first
+                    held.append(pending[-1])
+                    continue
                 queued.append(pending[-1])
                 if len(queued) >= chunk_size(total - read + len(queued), workers, chunk):
                     send()
-            while len(pending) >= window:
+            while len(pending) >= window + len(held):
                 if queued and pending[0] is queued[0]:  # the oldest line is not sent yet (a window of one chunk)
                     send()
+                if held and pending[0] is held[0]:
+                    release()
                 finish()
         send()
+        release()
         while pending:
             finish()
     except KeyboardInterrupt:

@@ -351,6 +351,29 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
 
 
+def test_the_last_lines_go_longest_first_and_the_report_keeps_the_manifest_order(tmp_path):
+    from expressive_speech.core.batch.runner import InlinePool, ProcessPool, run_batch
+
+    manifest = tmp_path / "m.jsonl"
+    words = [3, 1, 4, 1, 5, 9, 2, 6, 5, 3, 5, 8]  # the last 4 × 2 workers are held, then sent longest first
+    rows = [{"id": f"t{n:02d}", "text": " ".join(["word"] * k)} for n, k in enumerate(words)]
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    config = BatchConfig({"backend": "silent"})
+    run_batch(manifest, tmp_path / "one", config, InlinePool(), len(rows), progress=False)
+    sent: list[str] = []
+
+    class Noting(ProcessPool):  # the real pool; it only notes the order the lines are given to it
+        def submit(self, job):
+            sent.append(job.id)
+            return super().submit(job)
+
+    run_batch(manifest, tmp_path / "two", config, Noting(2), len(rows), progress=False)
+    assert sent == ["t00", "t01", "t02", "t03", "t05", "t11", "t07", "t04", "t08", "t10", "t09", "t06"]
+    assert read_tree(tmp_path / "two") == read_tree(tmp_path / "one")
+    lines = json.loads((tmp_path / "two" / "report.json").read_text())["lines"]
+    assert [e["id"] for e in lines] == [r["id"] for r in rows]
+
+
 def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
     from expressive_speech.core.batch.runner import InlinePool, ProcessPool, chunk_size, run_batch
 
