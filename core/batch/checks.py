@@ -9,6 +9,7 @@ and column in order exactly as a check in this process would.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import Future
 
 from .config import BatchConfig, line_settings
 from .manifest import Line, ManifestError, validate
@@ -136,28 +137,57 @@ def check_values(config: BatchConfig, voices: list[tuple[str, bool]], rigs: list
     return None, {key: values.voice_problem(*key) for key in voices}, {rig: values.rig_problem(rig) for rig in rigs}
 
 
-def validate_lines(manifest, config: BatchConfig, call: Callable | None = None) -> dict[str, int]:
-    """Validate the manifest: the kinds' counts, or one `ManifestError` naming each bad row and column (a bad option:
-    a `SpeechError`). With ``call(fn, *args)`` (run ``fn`` in a worker) this process never loads the pipeline."""
-    from .. import SpeechError
+class Validation:
+    """A manifest read by this process, its voices and rigs being checked by a worker: ``counts`` now, the verdict
+    at `confirm` (lines may run meanwhile, but nothing is written before it)."""
 
-    if call is None:
-        return validate(manifest, LineChecker(config))
+    def __init__(self, manifest, config: BatchConfig, counts: dict[str, int], verdict: Future | None = None):
+        self.manifest, self.config, self.counts, self._verdict = manifest, config, counts, verdict
+
+    def done(self) -> bool:
+        return self._verdict is None or self._verdict.done()
+
+    def confirm(self) -> dict[str, int]:
+        """The counts, or one `ManifestError` naming each bad row and column (a bad option: a `SpeechError`)."""
+        from .. import SpeechError
+
+        if self._verdict is None:
+            return self.counts
+        verdict, self._verdict = self._verdict, None
+        try:
+            option, voices, rigs = verdict.result()
+        except Exception:  # noqa: BLE001 - a worker that could not start: the checks run here
+            self.counts = validate(self.manifest, LineChecker(self.config))
+            return self.counts
+        if option is not None:
+            raise SpeechError(option)
+        verdicts = Verdicts(self.config, voices, rigs)
+        if not self.counts or verdicts.bad():  # read again, to list every problem in the manifest's order
+            self.counts = validate(self.manifest, LineChecker(self.config, verdicts))
+        return self.counts
+
+
+def start_validation(manifest, config: BatchConfig, submit: Callable[..., Future] | None = None) -> Validation:
+    """Read the manifest; with ``submit(fn, *args)`` (run ``fn`` in a worker: a future) its voices and rigs are
+    checked there, and this process never loads the pipeline. A problem of the manifest's own is raised at once."""
+    if submit is None:
+        return Validation(manifest, config, validate(manifest, LineChecker(config)))
     wanted = Wanted()
     try:
-        counts, bad = validate(manifest, LineChecker(config, wanted)), False
+        counts = validate(manifest, LineChecker(config, wanted))
     except ManifestError:
-        counts, bad = {}, True
-    try:
-        option, voices, rigs = call(check_values, config, sorted(wanted.voices), sorted(wanted.rigs))
-    except Exception:  # noqa: BLE001 - a worker that could not start: the checks run here
-        return validate(manifest, LineChecker(config))
-    if option is not None:
-        raise SpeechError(option)
-    verdicts = Verdicts(config, voices, rigs)
-    if bad or verdicts.bad():  # read again, to list every problem in the manifest's order
-        counts = validate(manifest, LineChecker(config, verdicts))
-    return counts
+        counts = {}
+    validation = Validation(manifest, config, counts,
+                            submit(check_values, config, sorted(wanted.voices), sorted(wanted.rigs)))
+    if not counts:  # the manifest has problems: wait for the worker's, to list them all in order
+        validation.confirm()
+    return validation
+
+
+def validate_lines(manifest, config: BatchConfig, submit: Callable[..., Future] | None = None) -> dict[str, int]:
+    """Validate the manifest: the kinds' counts, or one `ManifestError` naming each bad row and column (a bad option:
+    a `SpeechError`)."""
+    return start_validation(manifest, config, submit).confirm()
 
 
 def _voice_problem(voice: str, recording: bool) -> str | None:

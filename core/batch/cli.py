@@ -85,33 +85,30 @@ def main(argv: list[str]) -> int:
         if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:  # first: the workers'
             early = ProcessPool(args.jobs or default_jobs())  # start is the longest wait of a short run
             early.start_workers()
-        from .checks import validate_lines
+        from .checks import start_validation
 
         config = config_from(args)
-        counts = validate_lines(args.manifest, config, early.call if early is not None else None)
-        kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
+        validation = start_validation(args.manifest, config, early.submit_call if early is not None else None)
+        counts = validation.counts
         if args.dry_run:
+            kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
             print(f"{args.manifest}: {counts['lines']} lines ({kinds}): the manifest is valid")
             return EXIT_OK
         if args.scheduler:
             from .dask_runner import DaskPool
 
             pool = DaskPool(args.scheduler, args.scheduler_timeout)
-        elif early is not None and counts["lines"] > 1:
+        elif early is not None and counts["lines"] > 1:  # the first lines run while a worker checks the voices
             pool, early = early, None
         else:
+            validation.confirm()  # one line: checked by a worker, run here
             pool = InlinePool()
-        if early is not None:  # one line: it runs here
+        if early is not None:
             early.close(cancel=True)
             early = None
-        try:
-            args.out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            pool.close()
-            raise SpeechError(f"cannot create output folder {args.out}: {exc.strerror or exc}") from None
         chunk = 1 if counts["recording"] or counts["timings"] else TEXT_CHUNK
         report, summary = run_batch(args.manifest, args.out, config, pool, counts["lines"], resume=args.resume,
-                                    progress=not args.no_progress, chunk=chunk)
+                                    progress=not args.no_progress, chunk=chunk, validation=validation)
     except SpeechError as exc:
         if early is not None:
             early.close(cancel=True)

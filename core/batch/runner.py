@@ -10,6 +10,8 @@ from collections import deque
 from concurrent.futures import Future
 from pathlib import Path
 
+from .. import SpeechError
+from .checks import Validation
 from .config import BatchConfig, environment_digest
 from .jobs import Job, Result, make_job, run_job, run_jobs, store
 from .manifest import Line, read_lines
@@ -87,9 +89,9 @@ class ProcessPool:
 
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
 
-    def call(self, fn, *args):
-        """``fn(*args)`` in a worker (which has the pipeline loaded): its result."""
-        return self._pool.submit(fn, *args).result()
+    def submit_call(self, fn, *args) -> Future:
+        """``fn(*args)`` in a worker (which has the pipeline loaded): the future of its result."""
+        return self._submit(fn, *args)
 
     def _submit(self, fn, *args) -> Future:
         from concurrent.futures.process import BrokenProcessPool
@@ -186,15 +188,16 @@ def _cost(entry: list) -> tuple[int, int]:
 
 
 def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
-              progress: bool = True, window: int | None = None, chunk: int = 1) -> tuple[Report, dict]:
+              progress: bool = True, window: int | None = None, chunk: int = 1,
+              validation: Validation | None = None) -> tuple[Report, dict]:
     """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
-    ``submit_chunk``); returns the closed report and its summary."""
+    ``submit_chunk``); returns the closed report and its summary. With a ``validation`` still being checked, the
+    first lines run meanwhile but their files come back here, and nothing is written before it is confirmed (a
+    bad manifest raises its error, with no output folder and no report)."""
     t0 = time.perf_counter()
-    out.mkdir(parents=True, exist_ok=True)
-    remove_temp_files(out)  # a killed run's unfinished report
     environment = environment_digest(config)
-    report = Report(out, manifest, total)
-    bar = _progress(total, progress)
+    report: Report | None = None
+    bar = _progress(total, False)  # the bar, once confirmed
     workers = getattr(pool, "workers", 1)
     chunk = chunk if hasattr(pool, "submit_chunk") else 1
     pending: deque[list] = deque()  # [line, job, future] in manifest order; future None: skipped, unchanged
@@ -206,6 +209,18 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     written: set[str] = set()
     duplicates = 0
     local = getattr(pool, "local", False)  # else the files come back here to be written
+
+    def confirm() -> None:
+        nonlocal report, bar
+        if validation is not None:
+            validation.confirm()
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise SpeechError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+        remove_temp_files(out)  # a killed run's unfinished report
+        report = Report(out, manifest, total)
+        bar = _progress(total, progress)
 
     def send() -> None:
         if len(queued) > 1:
@@ -223,6 +238,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
 
     def finish() -> None:
         nonlocal duplicates
+        if report is None:
+            confirm()
         line, job, future = pending.popleft()
         if future is None:  # unchanged since the stamped run: reported in its place in the manifest
             report.add(_entry(line, "skipped"))
@@ -256,8 +273,10 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     try:
         for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
             read += 1
+            if report is None and (validation is None or validation.done()):
+                confirm()
             try:
-                job = make_job(line, config, environment, out / line.id if local else None)
+                job = make_job(line, config, environment, out / line.id if local and report is not None else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
                 lost: Future = Future()
                 lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))
@@ -284,12 +303,17 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
         release()
         while pending:
             finish()
+        if report is None:  # every line was skipped or lost before the verdict
+            confirm()
     except KeyboardInterrupt:
+        pool.close(cancel=True)
+        if report is None:  # still validating: as an interrupt before the run
+            raise
         interrupted = True
+    except BaseException:  # the manifest changed under the run, a bad manifest, …: no half report
         pool.close(cancel=True)
-    except BaseException:  # the manifest changed under the run, …: no half report
-        pool.close(cancel=True)
-        report.abandon()
+        if report is not None:
+            report.abandon()
         raise
     finally:
         bar.close()

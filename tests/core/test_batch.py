@@ -170,6 +170,19 @@ def test_bad_manifests_are_clear_errors_before_any_work(tmp_path, name, content,
     assert not (tmp_path / "out").exists()
 
 
+def test_lines_run_while_a_worker_checks_the_voices_but_a_bad_one_writes_nothing(tmp_path):
+    rows = [f"l{n:02d},Line number {n}.,{'vulcan' if n == 25 else ''}" for n in range(30)]
+    (tmp_path / "m.csv").write_text("id,text,voice\n" + "\n".join(rows) + "\n")
+    r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "out"), "--jobs", "2", "--silent", "--no-progress")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "line 27 (id l25), column 'voice': unknown eSpeak voice 'vulcan'" in r.stderr
+    assert not (tmp_path / "out").exists()                      # the lines that ran meanwhile wrote nothing
+    (tmp_path / "m.csv").write_text("id,text\n" + "\n".join(f"l{n:02d},Line {n}." for n in range(30)) + "\n")
+    r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "out"), "--jobs", "2", "--voice", "vulcan")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--voice: " in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_bad_option_is_said_once(tmp_path):
     (tmp_path / "m.csv").write_text("id,text\na,hi\nb,there\n")
     r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--rig", "nope", "--dry-run")
@@ -333,11 +346,11 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     pool = ProcessPool(2)
     try:
         with pytest.raises(ManifestError) as there:                # the same problems, in the same order
-            validate_lines(manifest, config, pool.call)
+            validate_lines(manifest, config, pool.submit_call)
         with pytest.raises(SpeechError, match="^--rig: .*'nope'"):  # a bad option: said once, by the worker
-            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.call)
+            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.submit_call)
         manifest.write_text("id,text,voice\na,hi,en-gb\nb,there,\n")
-        assert validate_lines(manifest, config, pool.call) == {"lines": 2, "synthesised": 2, "recording": 0,
+        assert validate_lines(manifest, config, pool.submit_call) == {"lines": 2, "synthesised": 2, "recording": 0,
                                                                "timings": 0}
     finally:
         pool.close()
