@@ -80,10 +80,15 @@ def main(argv: list[str]) -> int:
     early = None  # local workers start while the manifest is validated (a bad manifest stops them unused); one of
     # them checks the voices and rigs, so this process never loads the pipeline
     try:
-        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, default_jobs, run_batch
+        from .workers import default_jobs, worker_context
 
-        if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:  # first: the workers'
-            early = ProcessPool(args.jobs or default_jobs())  # start is the longest wait of a short run
+        workers = 1 if args.dry_run or args.scheduler else args.jobs or default_jobs()
+        if workers > 1:  # first: the workers' start is the longest wait of a short run
+            worker_context()
+        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, run_batch
+
+        if workers > 1:
+            early = ProcessPool(workers)
             early.start_workers()
         from .checks import start_validation
 

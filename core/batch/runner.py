@@ -3,7 +3,6 @@ result as it comes back, in manifest order, with a bounded number of lines in fl
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from collections import deque
@@ -17,6 +16,7 @@ from .jobs import Job, Result, make_job, run_job, run_jobs, store
 from .manifest import Line, read_lines
 from .outputs import is_current, remove_temp_files
 from .report import Report
+from .workers import worker_context
 
 
 class InlinePool:
@@ -54,19 +54,8 @@ class ProcessPool:
     local = True  # each worker writes its lines' folders itself: only the report rows come back
 
     def __init__(self, workers: int):
-        import multiprocessing
-
         self.workers = workers
-        for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one BLAS thread a worker:
-            os.environ.setdefault(name, "1")  # N workers × N BLAS threads would fight over the same cores
-        if sys.platform.startswith("linux"):  # workers forked from one clean, single-threaded preloaded process
-            self._context = multiprocessing.get_context("forkserver")
-            self._context.set_forkserver_preload([__name__.rpartition(".")[0] + ".preload"])
-            from multiprocessing import forkserver
-
-            forkserver.ensure_running()  # its preload starts now, while this process imports and validates
-        else:  # macOS, Windows: fresh interpreters (run_job and _warm are top-level, so spawn-safe)
-            self._context = multiprocessing.get_context("spawn")
+        self._context = worker_context()
         self._pool = self._start()
         self._retried: set[str] = set()
 
@@ -324,9 +313,3 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     return report, summary
 
 
-def default_jobs() -> int:
-    """The machine's cores (the ones this process may use where the OS says)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
