@@ -73,6 +73,31 @@ def make_job(line: Line, config: BatchConfig, environment: str | None = None, fo
 _lock = threading.Lock()
 _rulebooks: dict[tuple, object] = {}
 _scratch: Path | None = None
+_gate = None  # a local worker's shared verdict (0 not yet, 1 write, -1 drop): it writes once the client said so
+
+
+def set_gate(gate) -> None:
+    """In a worker: hold each line's files until the client's verdict on the manifest, so lines can run while a
+    worker still checks its voices and rigs (None: write at once)."""
+    global _gate
+    _gate = gate
+
+
+def _may_write() -> bool:
+    """Wait for the client's verdict (True: write); a client gone meanwhile is a no."""
+    if _gate is None:
+        return True
+    import multiprocessing
+
+    waited = 0
+    while _gate.value == 0:  # a few ms at the start of a run: the verdict is one worker's short check
+        time.sleep(0.002)
+        waited += 1
+        if waited % 250 == 0:
+            parent = multiprocessing.parent_process()
+            if parent is not None and not parent.is_alive():
+                return False
+    return _gate.value == 1
 
 
 def _scratch_folder() -> Path:
@@ -124,7 +149,10 @@ def run_job(job: Job) -> Result:
         finally:
             _empty(folder)
     if job.folder is not None:
-        result = store(result, Path(job.folder), job.hash)
+        if _may_write():
+            result = store(result, Path(job.folder), job.hash)
+        else:
+            result = replace(result, status="failed", files=(), error="not written: the manifest was not accepted")
     return replace(result, seconds=round(time.perf_counter() - t0, 4))
 
 

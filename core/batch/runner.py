@@ -12,7 +12,7 @@ from pathlib import Path
 from .. import SpeechError
 from .checks import Validation
 from .config import BatchConfig, environment_digest
-from .jobs import Job, Result, make_job, run_job, run_jobs, store
+from .jobs import Job, Result, make_job, run_job, run_jobs, set_gate, store
 from .manifest import Line, read_lines
 from .outputs import is_current, remove_temp_files
 from .report import Report
@@ -37,11 +37,12 @@ class InlinePool:
         pass
 
 
-def _warm() -> None:
-    """Worker start: load the rule files once, before the first line."""
+def _warm(gate=None) -> None:
+    """Worker start: load the rule files once, before the first line; ``gate``: see `jobs.set_gate`."""
     from .. import default_rules
 
     default_rules()
+    set_gate(gate)
 
 
 def _ready() -> None:
@@ -56,6 +57,8 @@ class ProcessPool:
     def __init__(self, workers: int):
         self.workers = workers
         self._context = worker_context()
+        self._gate = self._context.RawValue("b", 0)  # the verdict the workers wait for (`jobs.set_gate`): shared
+        # memory, no named lock a late worker could find already removed
         self._pool = self._start()
         self._retried: set[str] = set()
 
@@ -76,7 +79,12 @@ class ProcessPool:
     def _start(self):
         from concurrent.futures import ProcessPoolExecutor  # after the forkserver's start: it costs ~20 ms
 
-        return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
+        return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm, initargs=(self._gate,))
+
+    def decide(self, ok: bool) -> None:
+        """Let the workers write their lines' files (``ok``), or drop them: the manifest's verdict."""
+        if self._gate.value == 0:
+            self._gate.value = 1 if ok else -1
 
     def submit_call(self, fn, *args) -> Future:
         """``fn(*args)`` in a worker (which has the pipeline loaded): the future of its result."""
@@ -122,6 +130,7 @@ class ProcessPool:
         return self.submit(job)
 
     def close(self, cancel: bool = False) -> None:
+        self.decide(False)  # no worker is left waiting for a verdict
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
@@ -181,8 +190,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
               validation: Validation | None = None) -> tuple[Report, dict]:
     """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
     ``submit_chunk``); returns the closed report and its summary. With a ``validation`` still being checked, the
-    first lines run meanwhile but their files come back here, and nothing is written before it is confirmed (a
-    bad manifest raises its error, with no output folder and no report)."""
+    first lines run meanwhile, but the pool's workers write nothing before it is confirmed (`ProcessPool.decide`;
+    a bad manifest raises its error, with no output folder and no report)."""
     t0 = time.perf_counter()
     environment = environment_digest(config)
     report: Report | None = None
@@ -210,6 +219,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
         remove_temp_files(out)  # a killed run's unfinished report
         report = Report(out, manifest, total)
         bar = _progress(total, progress)
+        if hasattr(pool, "decide"):
+            pool.decide(True)
 
     def send() -> None:
         if len(queued) > 1:
@@ -265,7 +276,7 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
             if report is None and (validation is None or validation.done()):
                 confirm()
             try:
-                job = make_job(line, config, environment, out / line.id if local and report is not None else None)
+                job = make_job(line, config, environment, out / line.id if local else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
                 lost: Future = Future()
                 lost.set_result(Result(line.id, "failed", error=f"cannot read {exc.filename}: {exc.strerror or exc}"))
