@@ -8,7 +8,6 @@ the files there itself, atomically, stamp last, and send back only the report's 
 
 from __future__ import annotations
 
-import atexit
 import os
 import shutil
 import tempfile
@@ -104,8 +103,10 @@ def _scratch_folder() -> Path:
     """This process's scratch folder, emptied after every job (one folder a process: a folder a job costs ms)."""
     global _scratch
     if _scratch is None:
+        from multiprocessing.util import Finalize  # at exit, also in a forked worker (which skips atexit)
+
         _scratch = Path(tempfile.mkdtemp(prefix="es-batch-"))
-        atexit.register(shutil.rmtree, _scratch, ignore_errors=True)
+        Finalize(None, shutil.rmtree, (_scratch,), {"ignore_errors": True}, exitpriority=0)
         for sub in ("rules", "rig", "audio", "timings", "out"):
             (_scratch / sub).mkdir()
     return _scratch

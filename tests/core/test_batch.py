@@ -309,6 +309,20 @@ def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
     assert [e["id"] for e in lines] == [f"w{n:02d}" for n in range(16)] and {e["status"] for e in lines} == {"ok"}
 
 
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_no_scratch_folder_is_left_behind(tmp_path, jobs):
+    (tmp_path / "m.csv").write_text("id,text\na,Hello there.\nb,Goodbye.\nc,Again.\n")
+    (tmp_path / "tmp").mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp"),
+           "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-m", "expressive_speech", "batch", str(tmp_path / "m.csv"), "--out",
+                        str(tmp_path / "out"), "--jobs", jobs, "--no-progress"], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert len(list((tmp_path / "out").glob("*/animation.json"))) == 3
+    assert list((tmp_path / "tmp").glob("es-batch-*")) == []  # each worker's scratch folder went with it
+
+
 def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes(tmp_path):
     from expressive_speech.core.batch.jobs import make_job, run_job
     from expressive_speech.core.batch.manifest import Line
