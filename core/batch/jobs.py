@@ -72,7 +72,7 @@ def make_job(line: Line, config: BatchConfig, environment: str | None = None, fo
 _lock = threading.Lock()
 _rulebooks: dict[tuple, object] = {}
 _scratch: Path | None = None
-_gate = None  # a local worker's shared verdict (0 not yet, 1 write, -1 drop): it writes once the client said so
+_gate = None  # a local worker's shared verdict byte (0 not yet, 1 write, 2 drop): it writes once the client said so
 
 
 def set_gate(gate) -> None:
@@ -88,15 +88,16 @@ def _may_write() -> bool:
         return True
     import multiprocessing
 
+    verdict = _gate.create_memoryview()
     waited = 0
-    while _gate.value == 0:  # a few ms at the start of a run: the verdict is one worker's short check
+    while verdict[0] == 0:  # a few ms at the start of a run: the verdict is one worker's short check
         time.sleep(0.002)
         waited += 1
         if waited % 250 == 0:
             parent = multiprocessing.parent_process()
             if parent is not None and not parent.is_alive():
                 return False
-    return _gate.value == 1
+    return verdict[0] == 1
 
 
 def _scratch_folder() -> Path:

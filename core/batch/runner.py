@@ -57,7 +57,9 @@ class ProcessPool:
     def __init__(self, workers: int):
         self.workers = workers
         self._context = worker_context()
-        self._gate = self._context.RawValue("b", 0)  # the verdict the workers wait for (`jobs.set_gate`): shared
+        from multiprocessing.heap import BufferWrapper  # (what RawValue is built on, without ctypes' ~3 MB)
+
+        self._gate = BufferWrapper(1)  # the verdict the workers wait for (`jobs.set_gate`): one byte of shared
         # memory, no named lock a late worker could find already removed
         self._pool = self._start()
         self._retried: set[str] = set()
@@ -83,8 +85,9 @@ class ProcessPool:
 
     def decide(self, ok: bool) -> None:
         """Let the workers write their lines' files (``ok``), or drop them: the manifest's verdict."""
-        if self._gate.value == 0:
-            self._gate.value = 1 if ok else -1
+        verdict = self._gate.create_memoryview()
+        if verdict[0] == 0:
+            verdict[0] = 1 if ok else 2
 
     def submit_call(self, fn, *args) -> Future:
         """``fn(*args)`` in a worker (which has the pipeline loaded): the future of its result."""
