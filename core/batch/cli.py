@@ -80,37 +80,40 @@ def main(argv: list[str]) -> int:
     early = None  # local workers start while the manifest is validated (a bad manifest stops them unused); one of
     # them checks the voices and rigs, so this process never loads the pipeline
     try:
-        from .checks import validate_lines
-        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, default_jobs, run_batch
+        from .workers import default_jobs, worker_context
+
+        workers = 1 if args.dry_run or args.scheduler else args.jobs or default_jobs()
+        if workers > 1:  # first: the workers' start is the longest wait of a short run
+            worker_context()
+        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, run_batch
+
+        if workers > 1:
+            early = ProcessPool(workers)
+            early.start_workers()
+        from .checks import start_validation
 
         config = config_from(args)
-        if not (args.dry_run or args.scheduler) and (args.jobs or default_jobs()) > 1:
-            early = ProcessPool(args.jobs or default_jobs())
-            early.start_workers()
-        counts = validate_lines(args.manifest, config, early.call if early is not None else None)
-        kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
+        validation = start_validation(args.manifest, config, early.submit_call if early is not None else None)
+        counts = validation.counts
         if args.dry_run:
+            kinds = ", ".join(f"{counts[k]} {k}" for k in ("synthesised", "recording", "timings") if counts[k])
             print(f"{args.manifest}: {counts['lines']} lines ({kinds}): the manifest is valid")
             return EXIT_OK
         if args.scheduler:
             from .dask_runner import DaskPool
 
             pool = DaskPool(args.scheduler, args.scheduler_timeout)
-        elif early is not None and counts["lines"] > 1:
+        elif early is not None and counts["lines"] > 1:  # the first lines run while a worker checks the voices
             pool, early = early, None
         else:
+            validation.confirm()  # one line: checked by a worker, run here
             pool = InlinePool()
-        if early is not None:  # one line: it runs here
+        if early is not None:
             early.close(cancel=True)
             early = None
-        try:
-            args.out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            pool.close()
-            raise SpeechError(f"cannot create output folder {args.out}: {exc.strerror or exc}") from None
         chunk = 1 if counts["recording"] or counts["timings"] else TEXT_CHUNK
         report, summary = run_batch(args.manifest, args.out, config, pool, counts["lines"], resume=args.resume,
-                                    progress=not args.no_progress, chunk=chunk)
+                                    progress=not args.no_progress, chunk=chunk, validation=validation)
     except SpeechError as exc:
         if early is not None:
             early.close(cancel=True)

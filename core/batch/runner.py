@@ -3,19 +3,20 @@ result as it comes back, in manifest order, with a bounded number of lines in fl
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from collections import deque
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import Future
 from pathlib import Path
 
+from .. import SpeechError
+from .checks import Validation
 from .config import BatchConfig, environment_digest
-from .jobs import Job, Result, make_job, run_job, run_jobs, store
+from .jobs import Job, Result, make_job, run_job, run_jobs, set_gate, store
 from .manifest import Line, read_lines
 from .outputs import is_current, remove_temp_files
 from .report import Report
+from .workers import worker_context
 
 
 class InlinePool:
@@ -36,11 +37,12 @@ class InlinePool:
         pass
 
 
-def _warm() -> None:
-    """Worker start: load the rule files once, before the first line."""
+def _warm(gate=None) -> None:
+    """Worker start: load the rule files once, before the first line; ``gate``: see `jobs.set_gate`."""
     from .. import default_rules
 
     default_rules()
+    set_gate(gate)
 
 
 def _ready() -> None:
@@ -53,16 +55,12 @@ class ProcessPool:
     local = True  # each worker writes its lines' folders itself: only the report rows come back
 
     def __init__(self, workers: int):
-        import multiprocessing
-
         self.workers = workers
-        for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # one BLAS thread a worker:
-            os.environ.setdefault(name, "1")  # N workers × N BLAS threads would fight over the same cores
-        if sys.platform.startswith("linux"):  # workers forked from one clean, single-threaded preloaded process
-            self._context = multiprocessing.get_context("forkserver")
-            self._context.set_forkserver_preload([__name__.rpartition(".")[0] + ".preload"])
-        else:  # macOS, Windows: fresh interpreters (run_job and _warm are top-level, so spawn-safe)
-            self._context = multiprocessing.get_context("spawn")
+        self._context = worker_context()
+        from multiprocessing.heap import BufferWrapper  # (what RawValue is built on, without ctypes' ~3 MB)
+
+        self._gate = BufferWrapper(1)  # the verdict the workers wait for (`jobs.set_gate`): one byte of shared
+        # memory, no named lock a late worker could find already removed
         self._pool = self._start()
         self._retried: set[str] = set()
 
@@ -80,14 +78,24 @@ class ProcessPool:
 
         threading.Thread(target=start, name="expressive-speech-workers", daemon=True).start()
 
-    def _start(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm)
+    def _start(self):
+        from concurrent.futures import ProcessPoolExecutor  # after the forkserver's start: it costs ~20 ms
 
-    def call(self, fn, *args):
-        """``fn(*args)`` in a worker (which has the pipeline loaded): its result."""
-        return self._pool.submit(fn, *args).result()
+        return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm, initargs=(self._gate,))
+
+    def decide(self, ok: bool) -> None:
+        """Let the workers write their lines' files (``ok``), or drop them: the manifest's verdict."""
+        verdict = self._gate.create_memoryview()
+        if verdict[0] == 0:
+            verdict[0] = 1 if ok else 2
+
+    def submit_call(self, fn, *args) -> Future:
+        """``fn(*args)`` in a worker (which has the pipeline loaded): the future of its result."""
+        return self._submit(fn, *args)
 
     def _submit(self, fn, *args) -> Future:
+        from concurrent.futures.process import BrokenProcessPool
+
         try:
             return self._pool.submit(fn, *args)
         except BrokenProcessPool:
@@ -117,12 +125,15 @@ class ProcessPool:
         return futures
 
     def retry(self, job: Job, exc: BaseException) -> Future | None:
+        from concurrent.futures.process import BrokenProcessPool
+
         if not isinstance(exc, BrokenProcessPool) or job.id in self._retried:
             return None
         self._retried.add(job.id)
         return self.submit(job)
 
     def close(self, cancel: bool = False) -> None:
+        self.decide(False)  # no worker is left waiting for a verdict
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
@@ -171,25 +182,48 @@ def chunk_size(remaining: int, workers: int, most: int) -> int:
     return max(1, min(most, remaining // (4 * workers)))
 
 
+def _cost(entry: list) -> tuple[int, int]:
+    """A line's expected work, to sort by: a recording's bytes (aligning it costs most), then the text's length."""
+    job = entry[1]
+    return (len(job.audio[1]) if job.audio else 0, len(job.text or ""))
+
+
 def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, *, resume: bool = False,
-              progress: bool = True, window: int | None = None, chunk: int = 1) -> tuple[Report, dict]:
+              progress: bool = True, window: int | None = None, chunk: int = 1,
+              validation: Validation | None = None) -> tuple[Report, dict]:
     """Run every line of ``manifest`` on ``pool`` (up to ``chunk`` lines a task, where the pool has
-    ``submit_chunk``); returns the closed report and its summary."""
+    ``submit_chunk``); returns the closed report and its summary. With a ``validation`` still being checked, the
+    first lines run meanwhile, but the pool's workers write nothing before it is confirmed (`ProcessPool.decide`;
+    a bad manifest raises its error, with no output folder and no report)."""
     t0 = time.perf_counter()
-    out.mkdir(parents=True, exist_ok=True)
-    remove_temp_files(out)  # a killed run's unfinished report
     environment = environment_digest(config)
-    report = Report(out, manifest, total)
-    bar = _progress(total, progress)
+    report: Report | None = None
+    bar = _progress(total, False)  # the bar, once confirmed
     workers = getattr(pool, "workers", 1)
     chunk = chunk if hasattr(pool, "submit_chunk") else 1
     pending: deque[list] = deque()  # [line, job, future] in manifest order; future None: skipped, unchanged
     queued: list[list] = []         # lines read but not yet sent: they go to a worker as one task
     window = window or max(2, 4 * workers * chunk)
+    tail = 4 * workers if workers > 1 else 0  # the last lines wait until all are read, then go longest first,
+    held: list[list] = []                     # so no worker ends the run alone on a long line
     read = 0
     written: set[str] = set()
     duplicates = 0
     local = getattr(pool, "local", False)  # else the files come back here to be written
+
+    def confirm() -> None:
+        nonlocal report, bar
+        if validation is not None:
+            validation.confirm()
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise SpeechError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+        remove_temp_files(out)  # a killed run's unfinished report
+        report = Report(out, manifest, total)
+        bar = _progress(total, progress)
+        if hasattr(pool, "decide"):
+            pool.decide(True)
 
     def send() -> None:
         if len(queued) > 1:
@@ -200,8 +234,15 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
             entry[2] = future
         queued.clear()
 
+    def release() -> None:
+        for entry in sorted(held, key=_cost, reverse=True):  # stable: equal costs keep the manifest's order
+            entry[2] = pool.submit(entry[1])
+        held.clear()
+
     def finish() -> None:
         nonlocal duplicates
+        if report is None:
+            confirm()
         line, job, future = pending.popleft()
         if future is None:  # unchanged since the stamped run: reported in its place in the manifest
             report.add(_entry(line, "skipped"))
@@ -235,6 +276,8 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     try:
         for line in read_lines(manifest, check_files=False):  # validated; a file gone since fails its line
             read += 1
+            if report is None and (validation is None or validation.done()):
+                confirm()
             try:
                 job = make_job(line, config, environment, out / line.id if local else None)
             except OSError as exc:  # a file removed since validation: this line fails, in its place
@@ -246,22 +289,34 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
                 pending.append([line, job, None])
             else:
                 pending.append([line, job, None])
+                if total - tail < read <= total:
+                    send()  # the lines before it, first
+                    held.append(pending[-1])
+                    continue
                 queued.append(pending[-1])
                 if len(queued) >= chunk_size(total - read + len(queued), workers, chunk):
                     send()
-            while len(pending) >= window:
+            while len(pending) >= window + len(held):
                 if queued and pending[0] is queued[0]:  # the oldest line is not sent yet (a window of one chunk)
                     send()
+                if held and pending[0] is held[0]:
+                    release()
                 finish()
         send()
+        release()
         while pending:
             finish()
+        if report is None:  # every line was skipped or lost before the verdict
+            confirm()
     except KeyboardInterrupt:
+        pool.close(cancel=True)
+        if report is None:  # still validating: as an interrupt before the run
+            raise
         interrupted = True
+    except BaseException:  # the manifest changed under the run, a bad manifest, …: no half report
         pool.close(cancel=True)
-    except BaseException:  # the manifest changed under the run, …: no half report
-        pool.close(cancel=True)
-        report.abandon()
+        if report is not None:
+            report.abandon()
         raise
     finally:
         bar.close()
@@ -272,9 +327,3 @@ def run_batch(manifest: Path, out: Path, config: BatchConfig, pool, total: int, 
     return report, summary
 
 
-def default_jobs() -> int:
-    """The machine's cores (the ones this process may use where the OS says)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1

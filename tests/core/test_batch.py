@@ -170,6 +170,19 @@ def test_bad_manifests_are_clear_errors_before_any_work(tmp_path, name, content,
     assert not (tmp_path / "out").exists()
 
 
+def test_lines_run_while_a_worker_checks_the_voices_but_a_bad_one_writes_nothing(tmp_path):
+    rows = [f"l{n:02d},Line number {n}.,{'vulcan' if n == 25 else ''}" for n in range(30)]
+    (tmp_path / "m.csv").write_text("id,text,voice\n" + "\n".join(rows) + "\n")
+    r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "out"), "--jobs", "2", "--silent", "--no-progress")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "line 27 (id l25), column 'voice': unknown eSpeak voice 'vulcan'" in r.stderr
+    assert not (tmp_path / "out").exists()                      # the lines that ran meanwhile wrote nothing
+    (tmp_path / "m.csv").write_text("id,text\n" + "\n".join(f"l{n:02d},Line {n}." for n in range(30)) + "\n")
+    r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "out"), "--jobs", "2", "--voice", "vulcan")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--voice: " in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_bad_option_is_said_once(tmp_path):
     (tmp_path / "m.csv").write_text("id,text\na,hi\nb,there\n")
     r = cli(str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "--rig", "nope", "--dry-run")
@@ -296,6 +309,20 @@ def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
     assert [e["id"] for e in lines] == [f"w{n:02d}" for n in range(16)] and {e["status"] for e in lines} == {"ok"}
 
 
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_no_scratch_folder_is_left_behind(tmp_path, jobs):
+    (tmp_path / "m.csv").write_text("id,text\na,Hello there.\nb,Goodbye.\nc,Again.\n")
+    (tmp_path / "tmp").mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp"),
+           "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-m", "expressive_speech", "batch", str(tmp_path / "m.csv"), "--out",
+                        str(tmp_path / "out"), "--jobs", jobs, "--no-progress"], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert len(list((tmp_path / "out").glob("*/animation.json"))) == 3
+    assert list((tmp_path / "tmp").glob("es-batch-*")) == []  # each worker's scratch folder went with it
+
+
 def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes(tmp_path):
     from expressive_speech.core.batch.jobs import make_job, run_job
     from expressive_speech.core.batch.manifest import Line
@@ -333,11 +360,11 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     pool = ProcessPool(2)
     try:
         with pytest.raises(ManifestError) as there:                # the same problems, in the same order
-            validate_lines(manifest, config, pool.call)
+            validate_lines(manifest, config, pool.submit_call)
         with pytest.raises(SpeechError, match="^--rig: .*'nope'"):  # a bad option: said once, by the worker
-            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.call)
+            validate_lines(manifest, BatchConfig({"voice": "en-us", "rig": "nope"}), pool.submit_call)
         manifest.write_text("id,text,voice\na,hi,en-gb\nb,there,\n")
-        assert validate_lines(manifest, config, pool.call) == {"lines": 2, "synthesised": 2, "recording": 0,
+        assert validate_lines(manifest, config, pool.submit_call) == {"lines": 2, "synthesised": 2, "recording": 0,
                                                                "timings": 0}
     finally:
         pool.close()
@@ -349,6 +376,29 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
+
+
+def test_the_last_lines_go_longest_first_and_the_report_keeps_the_manifest_order(tmp_path):
+    from expressive_speech.core.batch.runner import InlinePool, ProcessPool, run_batch
+
+    manifest = tmp_path / "m.jsonl"
+    words = [3, 1, 4, 1, 5, 9, 2, 6, 5, 3, 5, 8]  # the last 4 × 2 workers are held, then sent longest first
+    rows = [{"id": f"t{n:02d}", "text": " ".join(["word"] * k)} for n, k in enumerate(words)]
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    config = BatchConfig({"backend": "silent"})
+    run_batch(manifest, tmp_path / "one", config, InlinePool(), len(rows), progress=False)
+    sent: list[str] = []
+
+    class Noting(ProcessPool):  # the real pool; it only notes the order the lines are given to it
+        def submit(self, job):
+            sent.append(job.id)
+            return super().submit(job)
+
+    run_batch(manifest, tmp_path / "two", config, Noting(2), len(rows), progress=False)
+    assert sent == ["t00", "t01", "t02", "t03", "t05", "t11", "t07", "t04", "t08", "t10", "t09", "t06"]
+    assert read_tree(tmp_path / "two") == read_tree(tmp_path / "one")
+    lines = json.loads((tmp_path / "two" / "report.json").read_text())["lines"]
+    assert [e["id"] for e in lines] == [r["id"] for r in rows]
 
 
 def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
