@@ -76,3 +76,29 @@ def test_confidence_is_calibrated_on_human_speech(confidence, group):
     assert r["listed"] <= 0.02 * r["words"], r
     if r["listed"] >= 3:
         assert r["precision"] >= 0.3, r
+
+
+def test_a_line_aligns_the_same_whatever_was_aligned_before():
+    """PocketSphinx's front end kept its state from one line to the next: aligned in the other order, 2 of these
+    20 lines came out with other boundaries, so a batch's bytes depended on which lines a worker had before."""
+    if not (DATA / "MANIFEST.tsv").exists():
+        pytest.skip(f"the human-speech set is not at {DATA} (its licence keeps it out of the repository)")
+    from expressive_speech.core import RuleBook, parse
+    from expressive_speech.core.audio import read_audio
+    from expressive_speech.core.speech.recording import align_recording
+
+    rules = RuleBook.load()
+    items = [(read_audio(str(wav)), parse(wav.with_suffix(".txt").read_text(encoding="utf-8").strip()))
+             for wav in sorted(DATA.glob("*.wav"))[::4][:20]]
+
+    def aligned(order):
+        out = {}
+        for k in order:
+            (samples, rate), script = items[k]
+            utt = align_recording(script, rules.phoneset, samples, rate, language="en-us")
+            out[k] = [(p.phone, p.start, p.end) for p in utt.phones]
+        return out
+
+    forward = aligned(range(len(items)))
+    backward = aligned(reversed(range(len(items))))
+    assert [k for k in forward if forward[k] != backward[k]] == []
