@@ -240,9 +240,9 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         duration = np.asarray(samples).size / sample_rate
     with _lock:
         dec = _decoder()
-        # a fresh front end each line: its state (the noise estimate among it) carried over from the line before, so the same
-        # line aligned after different ones moved a few boundaries (4 of 689 segments on 20 human lines), and a
-        # batch's bytes depended on which worker had which lines before
+        # a fresh front end each line: its state (the noise estimate among it) carried over from the line before,
+        # so the same line aligned after other ones moved a few boundaries (4 of 689 segments on 20 human lines),
+        # and a batch's bytes depended on which lines a worker had before
         dec.reinit_feat()
         names = []
         kept = []
