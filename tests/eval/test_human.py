@@ -7,8 +7,8 @@ import pytest
 from . import human_confidence
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
-# (tune floor, check floor) — reached: onset 5.1 / 5.8 ms, p90 31.8 / 41.3 ms, within 20 ms 86.4 / 85.2 %, viseme
-# 87.1 / 85.1 %; issue 11's target in the comment (the check speakers' onset p90 is still above it: 18 of their 170
+# (tune floor, check floor) — reached: onset 5.1 / 5.8 ms, p90 31.4 / 40.1 ms, within 20 ms 86.4 / 85.0 %, viseme
+# 87.1 / 85.4 %; issue 11's target in the comment (the check speakers' onset p90 is still above it: 17 of their 170
 # words more than 40 ms off, a mix of kinds none of which the tuning speakers show often enough to fix; before the
 # pauses, the line ends and the one-state re-segmentation it was 44.3 ms with 20)
 ONSET_MEDIAN_MS = (6.0, 7.0)       # target ≤ 12 ms
