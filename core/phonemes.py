@@ -17,8 +17,8 @@ _DROPPABLE = {"ː", "ˑ", "‿", "͡", "-", "ʰ", *"0123456789", *"˥˦˧˨˩"}
 # Combining marks are dropped too (nasal ̃, syllabic ̩, dental ̪, lowered ̞ …) — except
 # these, which change the lips: more rounded, less rounded. They are reported.
 _MOUTH_MARKS = {"\u0339", "\u031c"}
-# "(en)", "(fr)", "(pt-br)": eSpeak switched language for a word; not a phone.
-_LANGUAGE_SWITCH = re.compile(r"\([a-z]{2,3}(?:-[a-z0-9]+)*\)")
+# "(en)", "(fr)", "(pt-br)", "(piqd)": eSpeak switched language for a word; not a phone.
+_LANGUAGE_SWITCH = re.compile(r"\([a-z]{2,8}(?:-[a-z0-9]+)*\)")
 
 
 @dataclass(frozen=True)

@@ -289,6 +289,7 @@ def test_modifiers_that_do_not_change_the_mouth_are_dropped_and_others_kept(rule
     assert phones("tʲ") == ["t"] and phones("ʲ") == ["y"]                  # palatalized t; a ʲ event of its own
     assert phones("o-") == ["ah"] and phones("s.") == ["sh"]               # eSpeak marks that change the mouth
     assert ps.split_ipa("(en)") == ([], None, [])                          # a language switch is no phone
+    assert ps.split_ipa("(piqd)") == ([], None, [])                        # also to Klingon's 4-letter code
     # a diacritic that changes the lips is never dropped silently
     assert ps.split_ipa("e\u0339")[2] == ["\u0339"]
 
