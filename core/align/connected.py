@@ -19,13 +19,10 @@ WEAK: dict[str, tuple[Pron, ...]] = {
     "for": (("f", "r"),), "you": (("y", "ah"),), "your": (("y", "er"),), "were": (("w", "r"),)}
 
 
-def connected_variants(prons: Sequence[Sequence[Pron]], words: Sequence[str]) -> list[list[Pron]]:
-    """Each token's pronunciations (``prons[i]``, the dictionary's, for token ``words[i]``) followed by its
-    connected-speech forms; none is empty, so every word keeps a phone of its own."""
-    out: list[list[Pron]] = []
-    for own, word in zip(prons, words):
-        alts = list(own)
-        if own:     # a token nobody can say stays unsaid
-            alts.extend(p for p in WEAK.get(word, ()) if p not in alts)
-        out.append(alts)
-    return out
+def with_weak_forms(prons: Sequence[Pron], word: str) -> list[Pron]:
+    """A token's pronunciations (the dictionary's, for ``word``) followed by its connected-speech forms; none is
+    empty, so every word keeps a phone of its own, and a token nobody can say stays unsaid."""
+    alts = list(prons)
+    if alts:
+        alts.extend(p for p in WEAK.get(word, ()) if p not in alts)
+    return alts

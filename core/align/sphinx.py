@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import BackendError
 from ..phonemes import PhoneSet
 from ..script import Script
-from .connected import connected_variants
+from .connected import with_weak_forms
 
 RATE = 16000
 FRAME = 0.01            # s: PocketSphinx's frame step
@@ -246,9 +246,8 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         dec.reinit_feat()
         names = []
         kept = []
-        said = connected_variants([pronunciations(tok, phoneset) for tok, _ in toks], [tok for tok, _ in toks])
-        for (tok, w), own in zip(toks, said):
-            prons = (variants or {}).get(tok) or reduced_variants(own)
+        for tok, w in toks:
+            prons = (variants or {}).get(tok) or reduced_variants(with_weak_forms(pronunciations(tok, phoneset), tok))
             if prons:
                 names.append(_register(dec, tok, prons))
                 kept.append(w)

@@ -152,11 +152,11 @@ def test_reduced_vowels_are_offered_as_alternates():
 
 @needs_sphinx
 def test_weak_forms_of_function_words_are_offered_after_the_dictionarys():
-    from expressive_speech.core.align.connected import connected_variants
+    from expressive_speech.core.align.connected import with_weak_forms
 
     words = ["had", "your", "bread", "and", "none"]
     prons = [sphinx.lookup(w) for w in words[:4]] + [[]]
-    out = connected_variants(prons, words)
+    out = [with_weak_forms(p, w) for p, w in zip(prons, words)]
     assert out[0] == prons[0] and out[2] == prons[2]    # no weak form: the dictionary's alone
     assert out[1][:len(prons[1])] == prons[1] and ("y", "er") in out[1]
     assert ("ah", "n") in out[3] and ("n",) in out[3]
