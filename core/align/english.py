@@ -68,9 +68,9 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
     frames, each boundary within the resegmenter's band of the model's; pauses it left out between words become
     silences (core/align/pauses.py); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
-    at silences, per-transition offsets; between two phones the
-    best of the candidates within 30 ms by core/align/placement.py); short schwas that sound like the speaker's
-    front vowels become ``ih`` (core/align/reduced.py)."""
+    at silences, per-transition offsets; between two phones the best of the candidates within 30 ms by
+    core/align/placement.py); short schwas that sound like the speaker's front vowels become ``ih``
+    (core/align/reduced.py)."""
     from .features import FRAME, features
     from .resegment import resegment
 
