@@ -72,6 +72,7 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     core/align/placement.py); short schwas that sound like the speaker's front vowels become ``ih``
     (core/align/reduced.py)."""
     from .features import FRAME, features
+    from .geminates import join_geminates
     from .resegment import resegment
 
     if reseg and len(segs) > 1:
@@ -89,4 +90,4 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
 
         ff = fine_frames(samples, sample_rate)
         segs = choose(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
-    return segs
+    return join_geminates(segs)
