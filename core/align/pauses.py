@@ -14,6 +14,12 @@ from .sphinx import Segment
 # phones whose own span is never searched: a stop's quiet part is its closure; a weak fricative, a nasal murmur or
 # a dark l can be as quiet as a pause (on the tuning speakers a pause cut into th- and f-initial words and an l)
 QUIET_PHONES = frozenset("b d g k p t dx ch jh f th v dh hh l m n ng".split())
+# … but an h (a word's aspirated start or a chosen "hh w" variant) that the first pass stretched over a pause is
+# searched too, for frames as quiet as the line's floor (QUIET_H of the way to its speech level)
+HUSH_PHONES = frozenset({"hh"})
+# (tuning speakers: "start when" as "… t hh w …" with the hh over a 130 ms pause, onset 159 → 59 ms off; viseme
+# agreement +0.1 points, 0.03–0.15 alike)
+QUIET_H = 0.08
 # frames below this share of the way from the line's floor to its speech level are quiet (tuning speakers: 0.2 and
 # 0.3 each place a few boundaries worse); quiet runs of MIN_PAUSE s or more become pauses (0.03–0.1 tried)
 QUIET = 0.25
@@ -28,15 +34,22 @@ def insert_pauses(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
     if ff.energy.size == 0:
         return out
     quiet = ~speech_mask(ff.energy, QUIET)
+    hush = ~speech_mask(ff.energy, QUIET_H)
     k = 1
     while k < len(out):
         a, b = out[k - 1], out[k]
         if a.phone == "sil" or b.phone == "sil" or a.word is None or b.word is None or a.word == b.word:
             k += 1
             continue
-        lo = a.end if a.phone in QUIET_PHONES else a.start + KEEP
-        hi = b.start if b.phone in QUIET_PHONES else b.end - KEEP
-        run = _longest(quiet, ff, lo, hi)
+        lo = a.end if a.phone in QUIET_PHONES - HUSH_PHONES else a.start + KEEP
+        hi = b.start if b.phone in QUIET_PHONES - HUSH_PHONES else b.end - KEEP
+        mask = quiet
+        for seg in (a, b):
+            if seg.phone in HUSH_PHONES:
+                mask = mask.copy()
+                k0, k1 = max(ff.frame(seg.start), 0), max(ff.frame(seg.end) + 1, 0)
+                mask[k0:k1] &= hush[k0:k1]
+        run = _longest(mask, ff, lo, hi)
         if run is None or run[1] - run[0] < MIN_PAUSE:
             k += 1
             continue

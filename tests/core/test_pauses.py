@@ -45,3 +45,21 @@ def test_a_stops_closure_and_a_phone_within_one_word_are_no_pause():
     assert pauses.insert_pauses(stop, ff) == stop
     one_word = [SEGS[0], Segment("aa", 0.2, 0.62, 0), Segment("iy", 0.62, 0.92, 0), SEGS[3]]
     assert pauses.insert_pauses(one_word, ff) == one_word
+
+
+def test_an_h_stretched_over_a_pause_gives_the_pause_back():
+    # "… t | hh w …": the first pass gave the whole 120 ms pause to the next word's h
+    segs = [Segment("sil", 0.0, 0.2, None), Segment("aa", 0.2, 0.5, 0), Segment("hh", 0.5, 0.64, 1),
+            Segment("iy", 0.64, 0.92, 1), Segment("sil", 0.92, 1.12, None)]
+    x = _audio([(0.2, 0.0), (0.3, 0.3), (0.12, 0.0), (0.02, 0.02), (0.28, 0.3), (0.2, 0.0)])
+    out = pauses.insert_pauses(segs, fine.fine_frames(x, SR))
+    assert [s.phone for s in out] == ["sil", "aa", "sil", "hh", "iy", "sil"], out
+    assert abs(out[2].start - 0.5) < 0.015 and out[2].end > 0.6, out
+    assert out[3].end - out[3].start >= pauses.KEEP - 1e-9
+
+
+def test_an_h_as_loud_as_speech_is_not_a_pause():
+    segs = [Segment("sil", 0.0, 0.2, None), Segment("aa", 0.2, 0.5, 0), Segment("hh", 0.5, 0.62, 1),
+            Segment("iy", 0.62, 0.92, 1), Segment("sil", 0.92, 1.12, None)]
+    x = _audio([(0.2, 0.0), (0.3, 0.3), (0.12, 0.05), (0.3, 0.3), (0.2, 0.0)])
+    assert [s.phone for s in pauses.insert_pauses(segs, fine.fine_frames(x, SR))] == [s.phone for s in segs]
