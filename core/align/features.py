@@ -17,6 +17,9 @@ N_MELS = 26
 N_CEPS = 13
 FMIN, FMAX = 80.0, 7600.0
 FRAME = HOP / RATE
+# frames per FFT block: temporaries this small are reused from the heap, not faulted in afresh (MB-sized ones
+# cost ~5 µs a page here, a third of a line's front end)
+BLOCK = 64
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,12 @@ _LEVEL = (_FREQS >= 100) & (_FREQS <= 4000)
 _DEEMPH = (1.0 / np.abs(1.0 - 0.97 * np.exp(-2j * np.pi * _FREQS / RATE)) ** 2)[_LEVEL].astype(np.float32)
 
 
+def spectrum(frames: np.ndarray, window: np.ndarray, nfft: int) -> np.ndarray:
+    """Power spectra (float64) of windowed float32 frames. The FFT computes in float64 either way (numpy 1.x; 2.x
+    would compute float32 input in float32): converting inside it cost ~1000 page faults a call."""
+    return np.abs(np.fft.rfft((frames * window).astype(np.float64), nfft)) ** 2
+
+
 def raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
                 warps: Sequence[float] = (1.0,)) -> tuple[np.ndarray, np.ndarray]:
     """Cepstra (lifted; one set per frequency warp, shape (warps, frames, N_CEPS)) and energy in dB of every
@@ -138,9 +147,11 @@ def raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
         for a in range(0, count, 4096):
             b = min(a + 4096, count)
             frames = np.lib.stride_tricks.sliding_window_view(buf[a * HOP:(b - 1) * HOP + WIN], WIN)[::HOP]
-            power = np.abs(np.fft.rfft(frames * _WINDOW, NFFT)) ** 2
-            energy[done + a:done + b] = 10.0 * np.log10(power[:, _LEVEL] @ _DEEMPH + 1e-10)
-            power = power.astype(np.float32)
+            power = np.empty((b - a, NFFT // 2 + 1), np.float32)
+            for c in range(0, b - a, BLOCK):
+                p = spectrum(frames[c:c + BLOCK], _WINDOW, NFFT)
+                energy[done + a + c:done + a + c + p.shape[0]] = 10.0 * np.log10(p[:, _LEVEL] @ _DEEMPH + 1e-10)
+                power[c:c + p.shape[0]] = p
             for w, bank in enumerate(banks):
                 logmel = np.log(power @ bank.T + 1e-8)
                 ceps[w, done + a:done + b] = (logmel @ _DCT.T) * _LIFTER

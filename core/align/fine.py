@@ -87,7 +87,7 @@ _WINDOW = np.hamming(WIN).astype(np.float32)
 
 def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     """Cepstra and energy of pre-emphasised audio every 2.5 ms (16 ms Hamming window)."""
-    from .features import resample
+    from .features import BLOCK, resample, spectrum
 
     x = np.asarray(samples, np.float32)
     if sample_rate != RATE:
@@ -95,10 +95,14 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     x = np.append(x[:1], x[1:] - 0.97 * x[:-1]).astype(np.float32)
     if x.size < WIN:
         x = np.pad(x, (0, WIN - x.size))
-    frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP] * _WINDOW
-    power = np.abs(np.fft.rfft(frames, NFFT)) ** 2
-    energy = 10.0 * np.log10(power.mean(axis=1) + 1e-10)
-    logmel = np.log(power @ _BANK.T + 1e-8)
+    frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP]
+    mean_power, mel = np.empty(frames.shape[0]), np.empty((frames.shape[0], N_MELS))
+    for a in range(0, frames.shape[0], BLOCK):
+        power = spectrum(frames[a:a + BLOCK], _WINDOW, NFFT)
+        mean_power[a:a + BLOCK] = power.mean(axis=1)
+        mel[a:a + BLOCK] = power @ _BANK.T
+    energy = 10.0 * np.log10(mean_power + 1e-10)
+    logmel = np.log(mel + 1e-8)
     ceps = logmel @ _DCT.T
     ceps = (ceps - ceps.mean(axis=0)) / (ceps.std(axis=0) + 1e-6)
     bands = np.stack([logmel[:, a:b].mean(axis=1) for a, b in BANDS], axis=1)
