@@ -199,17 +199,24 @@ def transition_offsets(labels: Sequence[str], starts: np.ndarray, end: float) ->
     return out
 
 
-def mean_change(c: np.ndarray, w: int) -> np.ndarray:
+def mean_change(c: np.ndarray, w: int, cs: np.ndarray | None = None) -> np.ndarray:
     """Per frame k: the distance between the mean of the ``w`` frames after k and of the ``w`` before (one peak at
-    a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it)."""
+    a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it).
+    ``cs``: :func:`running_sum` of ``c`` when the caller has it."""
     n = c.shape[0]
     out = np.zeros(n)
     if n <= 2 * w + 1:
         return out
-    cs = np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
-    k = np.arange(w, n - w - 1)
-    out[k] = np.linalg.norm((cs[k + 1 + w] - cs[k + 1]) - (cs[k] - cs[k - w]), axis=1) / w
+    cs = running_sum(c) if cs is None else cs
+    m = n - 2 * w - 1   # frames k = w … n - w - 2
+    out[w:n - w - 1] = np.linalg.norm((cs[2 * w + 1:2 * w + 1 + m] - cs[w + 1:w + 1 + m]) - (cs[w:w + m] - cs[:m]),
+                                      axis=1) / w
     return out
+
+
+def running_sum(c: np.ndarray) -> np.ndarray:
+    """Row k: the sum (float64) of the first k rows of ``c``."""
+    return np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
 
 
 def spectral_snap(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineFrames) -> np.ndarray:

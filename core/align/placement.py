@@ -8,7 +8,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .fine import MIN_PHONE, FineFrames, mean_change
+from .fine import MIN_PHONE, FineFrames, mean_change, running_sum
 
 REACH = 12              # candidates each side, 2.5 ms apart (±30 ms)
 SCALE = 0.02            # s: the unit of a candidate's distance
@@ -52,7 +52,8 @@ def frame_features(ff: FineFrames) -> np.ndarray:
     e = ff.energy.astype(np.float64) / 10.0
     tilt = bands[:, 2].astype(np.float64) - bands[:, 0]
     b = [bands[:, j].astype(np.float64) for j in range(3)] + [tilt]
-    cols = ([mean_change(ff.ceps, w) for w in (2, 4, 8, 16)] + [_delta(e, 2), _delta(e, 4), _delta(e, 8),
+    cs = running_sum(ff.ceps)
+    cols = ([mean_change(ff.ceps, w, cs) for w in (2, 4, 8, 16)] + [_delta(e, 2), _delta(e, 4), _delta(e, 8),
             np.abs(_delta(e, 4))] + [_delta(x, 4) for x in b] + [_delta(x, 8) for x in b])
     x = np.stack(cols, axis=1)
     return x / (np.median(np.abs(x), axis=0) + 1e-6)
@@ -62,7 +63,7 @@ def _core(ff: FineFrames, a: float, b: float) -> np.ndarray:
     """Mean cepstrum of the middle half of the span a..b (s)."""
     k0, k1 = ff.frame(a + 0.25 * (b - a)), ff.frame(a + 0.75 * (b - a)) + 1
     k0, k1 = max(k0, 0), min(max(k1, k0 + 1), ff.ceps.shape[0])
-    return ff.ceps[k0:k1].mean(axis=0) if k1 > k0 else np.zeros(ff.ceps.shape[1])
+    return np.add.reduce(ff.ceps[k0:k1], axis=0) / (k1 - k0) if k1 > k0 else np.zeros(ff.ceps.shape[1])
 
 
 def sides(ff: FineFrames, ks: np.ndarray, left: tuple[float, float], right: tuple[float, float],
@@ -73,18 +74,27 @@ def sides(ff: FineFrames, ks: np.ndarray, left: tuple[float, float], right: tupl
     a, b = _core(ff, *left), _core(ff, *right)
     n = ff.ceps.shape[0]
     top = max(widths)
-    lo_all, hi_all = max(int(ks.min()) - top, 0), min(int(ks.max()) + top, n)
+    lo_all, hi_all = max(int(ks[0]) - top, 0), min(int(ks[-1]) + top, n)
     c = ff.ceps[lo_all:hi_all]
-    side_all = np.linalg.norm(c - a, axis=1) - np.linalg.norm(c - b, axis=1)   # > 0: more like the right
-    scale = np.linalg.norm(a - b) + 1e-6
+    # np.linalg.norm's own arithmetic, without its checks (a tenth of the placement's time)
+    da, db, dab = c - a, c - b, a - b
+    side_all = np.sqrt(np.add.reduce(da * da, axis=1)) - np.sqrt(np.add.reduce(db * db, axis=1))  # > 0: like the right
+    scale = np.sqrt(dab.dot(dab)) + 1e-6
     out = np.empty((ks.size, len(widths)))
+    first, m = int(ks[0]), ks.size   # ks: consecutive frames
     for j, w in enumerate(widths):
-        lo, hi = max(int(ks.min()) - w, 0), min(int(ks.max()) + w, n)
+        lo, hi = max(first - w, 0), min(first + m - 1 + w, n)
         side = side_all[lo - lo_all:hi - lo_all]
-        cs = np.concatenate(([0.0], np.cumsum(side)))
-        k = ks - lo
-        before = (cs[np.clip(k, 0, side.size)] - cs[np.clip(k - w, 0, side.size)]) / w
-        after = (cs[np.clip(k + w, 0, side.size)] - cs[np.clip(k, 0, side.size)]) / w
+        cs = np.empty(side.size + 1)
+        cs[0] = 0.0
+        cs[1:] = np.cumsum(side)
+        if lo == first - w and hi == first + m - 1 + w:   # the usual case: every window inside the audio
+            before = (cs[w:w + m] - cs[:m]) / w
+            after = (cs[2 * w:2 * w + m] - cs[w:w + m]) / w
+        else:
+            k = ks - lo
+            before = (cs[np.clip(k, 0, side.size)] - cs[np.clip(k - w, 0, side.size)]) / w
+            after = (cs[np.clip(k + w, 0, side.size)] - cs[np.clip(k, 0, side.size)]) / w
         out[:, j] = (after - before) / scale
     return out
 
@@ -94,11 +104,16 @@ def candidates(feats: np.ndarray, ff: FineFrames, t: float, left: tuple[float, f
     """Candidate times within REACH frames of ``t`` (inside the audio) and their feature rows; ``left`` and
     ``right`` are the spans of the phones either side."""
     k0 = ff.frame(t)
-    ks = np.arange(k0 - REACH, k0 + REACH + 1)
-    ks = ks[(ks >= 0) & (ks < feats.shape[0])]
+    lo, hi = max(k0 - REACH, 0), min(k0 + REACH + 1, feats.shape[0])
+    ks = np.arange(lo, hi)
     ts = ff.time(ks)
     d = (ts - t) / SCALE
-    return ts, np.column_stack([d, d * d, feats[ks], sides(ff, ks, left, right, (4, 8))])
+    x = np.empty((ks.size, 2 + feats.shape[1] + 2))
+    x[:, 0] = d
+    x[:, 1] = d * d
+    x[:, 2:-2] = feats[lo:hi]
+    x[:, -2:] = sides(ff, ks, left, right, (4, 8))
+    return ts, x
 
 
 # weights per GROUPS row, per FEATURES column: a softmax over each boundary's candidates fitted to put the hand
