@@ -26,12 +26,36 @@ def _states(labels: Sequence[str], starts: np.ndarray, ends: np.ndarray,
     names, lo, hi = [], [], []
     for lab, s, e in zip(labels, starts, ends):
         k = 1 if lab == "sil" else states
+        if k == 1:   # what linspace gives, without its cost (a sixth of a line's re-segmentation)
+            names.append((lab, 0))
+            lo.append(s)
+            hi.append(e)
+            continue
         edges = np.linspace(s, e, k + 1)
         for part in range(k):
             names.append((lab, part))
             lo.append(edges[part])
             hi.append(edges[part + 1])
     return names, np.array(lo), np.array(hi)
+
+
+def _segment_sums(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, group: int = 64):
+    """Per state k whose frames round(lo[k])..round(hi[k]) are not empty: (k, frames, sum, sum of squares), summed
+    in float64 row by row as each slice's own sum would be, a group of states at a time (small temporaries)."""
+    t_total = x.shape[0]
+    a = np.clip(np.rint(lo), 0, t_total).astype(np.int64)
+    b = np.clip(np.rint(hi), 0, t_total).astype(np.int64)
+    keep = np.flatnonzero(b > a)
+    for g in range(0, keep.size, group):
+        ks = keep[g:g + group]
+        r0, r1 = int(a[ks].min()), int(b[ks].max())
+        blk = np.zeros((r1 - r0 + 1, x.shape[1]))   # a zero row past the end: reduceat's indices stay in range
+        blk[:-1] = x[r0:r1]
+        idx = np.stack((a[ks] - r0, b[ks] - r0), axis=1).ravel()
+        s1 = np.add.reduceat(blk, idx, axis=0)[::2]
+        s2 = np.add.reduceat(blk ** 2, idx, axis=0)[::2]
+        for j, k in enumerate(ks):
+            yield int(k), int(b[k] - a[k]), s1[j], s2[j]
 
 
 def _models(x: np.ndarray, names: list, lo: np.ndarray, hi: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -45,15 +69,11 @@ def _models(x: np.ndarray, names: list, lo: np.ndarray, hi: np.ndarray) -> tuple
     gmu = s1 / max(x.shape[0], 1)
     gvar = np.maximum(s2 / max(x.shape[0], 1) - gmu ** 2, 0.0) + 1e-6
     sums: dict = {}
-    for name, a, b in zip(names, lo, hi):
-        a, b = int(round(a)), int(round(b))
-        if b <= a:
-            continue
-        seg = x[a:b].astype(np.float64)
-        s = sums.setdefault(name, [0, np.zeros(x.shape[1]), np.zeros(x.shape[1])])
-        s[0] += seg.shape[0]
-        s[1] += seg.sum(axis=0)
-        s[2] += (seg ** 2).sum(axis=0)
+    for k, n, f1, f2 in _segment_sums(x, lo, hi):
+        s = sums.setdefault(names[k], [0, np.zeros(x.shape[1]), np.zeros(x.shape[1])])
+        s[0] += n
+        s[1] += f1
+        s[2] += f2
     models = {}
     for name, (n, s1, s2) in sums.items():
         if n < MIN_FRAMES:
@@ -71,38 +91,61 @@ def _loglik(x: np.ndarray, mu: np.ndarray, var: np.ndarray) -> np.ndarray:
     return -0.5 * (((x - mu) ** 2) / var + np.log(var)).sum(axis=1)
 
 
+def _window_logliks(x: np.ndarray, names: list, models: dict, broad: tuple, wlo: np.ndarray, whi: np.ndarray,
+                    rows: int = 2048):
+    """Each state's log-likelihoods over its window, in order; computed for a group of states at a time, their
+    windows' frames gathered with each row's model (the same arithmetic per row as :func:`_loglik`)."""
+    n = len(names)
+    lens = whi - wlo
+    s = 0
+    while s < n:
+        e, total = s + 1, int(lens[s])
+        while e < n and total + lens[e] <= rows:
+            total += int(lens[e])
+            e += 1
+        counts = lens[s:e]
+        offsets = np.cumsum(counts) - counts
+        idx = np.arange(total) + np.repeat(wlo[s:e] - offsets, counts)
+        mu = np.repeat(np.array([models.get(names[k], broad)[0] for k in range(s, e)]), counts, axis=0)
+        var = np.repeat(np.array([models.get(names[k], broad)[1] for k in range(s, e)]), counts, axis=0)
+        ll = _loglik(x[idx].astype(np.float32), mu, var)
+        for k in range(e - s):
+            yield ll[offsets[k]:offsets[k] + counts[k]]
+        s = e
+
+
 def _viterbi(x: np.ndarray, names: list, models: dict, broad: tuple, wlo: np.ndarray,
              whi: np.ndarray) -> np.ndarray | None:
     """Best contiguous segmentation of frames 0..T-1 into the states in order; state s may only use frames
     [wlo[s], whi[s]). Returns each state's first frame (None when the windows leave no path)."""
     t_total = x.shape[0]
-    n = len(names)
     neg = -np.inf
     prev_d = None
     prev_lo = 0
     entries = []
-    for s in range(n):
-        lo, hi = int(wlo[s]), int(whi[s])
-        mu, var = models.get(names[s], broad)
-        e = _loglik(x[lo:hi].astype(np.float32), mu, var)
+    steps = np.arange(int((whi - wlo).max()) if len(names) else 0)
+    for s, e in enumerate(_window_logliks(x, names, models, broad, wlo, whi)):
+        lo, m = int(wlo[s]), e.size
         c = np.cumsum(e)
-        c_prev = np.concatenate(([0.0], c[:-1]))
+        c_prev = np.empty(m)
+        c_prev[:1] = 0.0
+        c_prev[1:] = c[:-1]
+        p = np.full(m, neg)
         if s == 0:
-            p = np.full(hi - lo, neg)
             if lo == 0:
                 p[0] = 0.0
         else:
-            # entering state s at frame t: the previous state ended at t - 1
-            p = np.full(hi - lo, neg)
-            t = np.arange(lo, hi) - 1
-            ok = (t >= prev_lo) & (t < prev_lo + prev_d.size)
-            p[ok] = prev_d[t[ok] - prev_lo]
+            # entering state s at frame lo + j: the previous state ended at lo + j - 1
+            j0, j1 = max(prev_lo + 1 - lo, 0), min(prev_lo + prev_d.size + 1 - lo, m)
+            if j1 > j0:
+                p[j0:j1] = prev_d[lo + j0 - 1 - prev_lo:lo + j1 - 1 - prev_lo]
         val = p - c_prev
         acc = np.maximum.accumulate(val)
-        idx = np.where(val == acc, np.arange(hi - lo), 0)
+        idx = np.where(val == acc, steps[:m], 0)
         entries.append((lo, np.maximum.accumulate(idx)))
         prev_d = c + acc
         prev_lo = lo
+    n = len(entries)
     if prev_lo + prev_d.size < t_total or not np.isfinite(prev_d[t_total - 1 - prev_lo]):
         return None
     first = np.empty(n, np.int64)
