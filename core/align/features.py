@@ -186,8 +186,10 @@ def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
     # (unless the live signal has no quieter part of its own: then the digital silence is the floor)
     floor = float(np.percentile(energy, 5))
     live = energy[energy > -90.0]
-    if live.size >= 10 and top - float(np.percentile(live, 5)) >= 20.0:
-        floor = float(np.percentile(live, 5))
+    if live.size >= 10:
+        live_floor = float(np.percentile(live, 5))
+        if top - live_floor >= 20.0:
+            floor = live_floor
     floor = max(floor, top - 70.0)
     threshold = floor + max(share * (top - floor), 6.0)
     loud = energy > threshold

@@ -99,7 +99,7 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     mean_power, mel = np.empty(frames.shape[0]), np.empty((frames.shape[0], N_MELS))
     for a in range(0, frames.shape[0], BLOCK):
         power = spectrum(frames[a:a + BLOCK], _WINDOW, NFFT)
-        mean_power[a:a + BLOCK] = power.mean(axis=1)
+        mean_power[a:a + BLOCK] = np.add.reduce(power, axis=1) / power.shape[1]   # mean()'s arithmetic
         mel[a:a + BLOCK] = power @ _BANK.T
     energy = 10.0 * np.log10(mean_power + 1e-10)
     logmel = np.log(mel + 1e-8)
