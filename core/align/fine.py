@@ -67,7 +67,7 @@ class FineFrames:
         return (np.asarray(k) * HOP + WIN / 2) / RATE
 
     def frame(self, t: float) -> int:
-        return int(round((t * RATE - WIN / 2) / HOP))
+        return round((float(t) * RATE - WIN / 2) / HOP)   # Python floats: numpy scalars' round() is ~10x slower
 
 
 def _mel_bank() -> np.ndarray:
