@@ -3,6 +3,7 @@ warp), frame energy and the speech mask."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Iterator, Sequence
@@ -65,8 +66,7 @@ def resample_blocks(x: np.ndarray, sr_in: int, sr_out: int) -> Iterator[np.ndarr
             pos = np.arange(s, min(s + (1 << 18), n_out_total)) * step
             yield np.interp(pos, np.arange(x.size), x).astype(np.float32)
         return
-    core = q * max(1, 65536 // q)
-    margin = q * max(1, -(-1024 // q))
+    core, margin = _block(p, q)
     out_core, out_margin = core * p // q, margin * p // q
     produced = 0
     taper = None
@@ -88,6 +88,27 @@ def resample_blocks(x: np.ndarray, sr_in: int, sr_out: int) -> Iterator[np.ndarr
         y = y[:max(n_out_total - produced, 0)]
         produced += y.size
         yield y
+
+
+@functools.lru_cache(maxsize=None)
+def _block(p: int, q: int) -> tuple[int, int]:
+    """Input samples per resampling block (a multiple of ``q``, ~65536) and of margin each side (~1024): the
+    nearest block whose FFT lengths in and out have no prime factor above 11. 48 kHz input (p/q = 1/3) would
+    otherwise transform 3 · 13 · 1733 samples: ~15x slower, 58 ms for a 3-second line."""
+    margin = q * max(1, -(-1024 // q))
+    c0 = max(1, 65536 // q)
+    for c in sorted(range(max(1, c0 - 2048), c0 + 2048), key=lambda c: (abs(c - c0), c)):
+        n = c * q + 2 * margin
+        if _smooth(n) and _smooth(n // q * p):
+            return c * q, margin
+    return c0 * q, margin
+
+
+def _smooth(n: int) -> bool:
+    for f in (2, 3, 5, 7, 11):
+        while n % f == 0:
+            n //= f
+    return n == 1
 
 
 def resample(x: np.ndarray, sr_in: int, sr_out: int = RATE) -> np.ndarray:

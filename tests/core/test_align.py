@@ -28,6 +28,39 @@ def test_resample_keeps_a_tone_and_the_length():
     assert np.abs(y[200:-200] - ref[200:-200]).max() < 0.02
 
 
+def test_resample_48k_keeps_a_tone_across_its_blocks():
+    sr = 48000
+    t = np.arange(5 * sr) / sr   # 240 000 samples: four blocks
+    y = resample(np.sin(2 * np.pi * 440 * t).astype(np.float32), sr, 16000)
+    assert y.size == 80000
+    ref = np.sin(2 * np.pi * 440 * np.arange(80000) / 16000)
+    assert np.abs(y[200:-200] - ref[200:-200]).max() < 0.02
+
+
+def _largest_prime_factor(n):
+    f, top = 2, 1
+    while n > 1:
+        while n % f == 0:
+            n, top = n // f, f
+        f += 1
+    return top
+
+
+@pytest.mark.parametrize("sr", [8000, 11025, 12000, 22050, 24000, 32000, 44100, 48000, 88200, 96000, 192000])
+def test_resampling_blocks_have_fast_fft_lengths(sr):
+    """48 kHz blocks were 3 · 13 · 1733 samples long: numpy's FFT then takes ~15x longer (58 ms for a 3 s line)."""
+    from math import gcd
+
+    from expressive_speech.core.align.features import _block
+
+    g = gcd(sr, 16000)
+    p, q = 16000 // g, sr // g
+    core, margin = _block(p, q)
+    n = core + 2 * margin
+    assert core % q == 0 and margin % q == 0 and margin >= 1024 and 60000 < core < 70000
+    assert _largest_prime_factor(n) <= 11 and _largest_prime_factor(n * p // q) <= 11
+
+
 def test_features_are_normalised_and_find_the_silence():
     sr = 16000
     rng = np.random.default_rng(0)
