@@ -85,7 +85,7 @@ def bench_line(rules: RuleBook) -> None:
     """A ~3 s English line through align_recording, warm: best of 5 after one run; start-up pieces apart."""
     from expressive_speech.core.speech.recording import align_recording
 
-    from expressive_speech.core.align import sphinx
+    from expressive_speech.core.align import resample, sphinx
 
     if not sphinx.available():
         print("pocketsphinx is not installed: no English first pass to time")
@@ -116,6 +116,16 @@ def bench_line(rules: RuleBook) -> None:
     print(f"{take.duration:.1f} s English line: start-up CMUdict {t1 - t0:.3f} s, PocketSphinx model {t2 - t1:.3f} s, "
           f"first alignment {t3 - t2:.3f} s; warm {best:.3f} s (of which PocketSphinx {fp:.3f} s) "
           f"→ {take.duration / best:.0f} × real time; CPU warm {cpu:.3f} s (PocketSphinx {fp_cpu:.3f} s)")
+    # the same line as a 48 kHz recording (studio takes usually are): its resampling to 16 kHz included
+    x48 = resample(take.samples, take.sample_rate, 48000)
+    align_recording(script, rules.phoneset, x48, 48000, language="en-us")
+    best = cpu = float("inf")
+    for _ in range(5):
+        a, c = time.perf_counter(), time.process_time()
+        align_recording(script, rules.phoneset, x48, 48000, language="en-us")
+        best = min(best, time.perf_counter() - a)
+        cpu = min(cpu, time.process_time() - c)
+    print(f"  the same line at 48 kHz: warm {best:.3f} s, CPU {cpu:.3f} s")
 
 
 def main(argv: list[str] | None = None) -> int:
