@@ -145,9 +145,13 @@ _DEEMPH = (1.0 / np.abs(1.0 - 0.97 * np.exp(-2j * np.pi * _FREQS / RATE)) ** 2)[
 
 
 def spectrum(frames: np.ndarray, window: np.ndarray, nfft: int) -> np.ndarray:
-    """Power spectra (float64) of windowed float32 frames. The FFT computes in float64 either way (numpy 1.x; 2.x
-    would compute float32 input in float32): converting inside it cost ~1000 page faults a call."""
-    return np.abs(np.fft.rfft((frames * window).astype(np.float64), nfft)) ** 2
+    """Power spectra (float64) of windowed float32 frames zero-padded to ``nfft``. The FFT computes in float64
+    either way (numpy 1.x; 2.x would compute float32 input in float32), but converting float32 frames inside it
+    cost ~1000 page faults a call; it gets them here windowed, converted and padded in one buffer."""
+    buf = np.zeros((frames.shape[0], nfft))
+    np.multiply(frames, window, out=buf[:, :frames.shape[1]])   # float32 products, stored as float64
+    power = np.abs(np.fft.rfft(buf))
+    return np.square(power, out=power)
 
 
 def raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
