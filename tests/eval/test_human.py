@@ -4,7 +4,7 @@ Floors are what the aligner reaches, with a little margin; issue 11's targets ar
 
 import pytest
 
-from . import human_confidence
+from . import human_confidence, timings
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
 # (tune floor, check floor) — reached: onset 5.1 / 5.8 ms, p90 31.4 / 40.1 ms, within 20 ms 86.4 / 85.0 %, viseme
@@ -102,3 +102,11 @@ def test_a_line_aligns_the_same_whatever_was_aligned_before():
     forward = aligned(range(len(items)))
     backward = aligned(reversed(range(len(items))))
     assert [k for k in forward if forward[k] != backward[k]] == []
+
+
+def test_timings_compare_names_the_lines_that_moved():
+    line = {"phones": [("sil", "0.0", "0.1", None), ("ah", "0.1", "0.2", 0)], "words": [], "warnings": []}
+    moved = {**line, "phones": [("sil", "0.0", "0.1025", None), ("ah", "0.1025", "0.2", 0)]}
+    assert timings.compare({"a": line, "b": line}, {"a": line, "b": line}) == []
+    assert timings.compare({"a": line, "b": line}, {"a": line, "b": moved}) == ["b: 2 phone(s) differ, up to 2.50 ms"]
+    assert timings.compare({"a": line}, {}) == ["a: different phones"]

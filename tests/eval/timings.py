@@ -14,8 +14,11 @@ import json
 import sys
 from pathlib import Path
 
-import human  # noqa: F401  (run as a script: makes this checkout importable as expressive_speech)
-from human import DATA, utterances
+if __package__ in (None, ""):  # run as a script: human.py makes the repository importable
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from human import DATA, utterances
+else:
+    from .human import DATA, utterances
 
 
 def timings(group: str = "all", rate: int | None = None) -> dict[str, dict]:
