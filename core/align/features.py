@@ -3,6 +3,7 @@ warp), frame energy and the speech mask."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Iterator, Sequence
@@ -17,6 +18,9 @@ N_MELS = 26
 N_CEPS = 13
 FMIN, FMAX = 80.0, 7600.0
 FRAME = HOP / RATE
+# frames per FFT block: temporaries this small are reused from the heap, not faulted in afresh (MB-sized ones
+# cost ~5 µs a page here, a third of a line's front end)
+BLOCK = 64
 
 
 @dataclass(frozen=True)
@@ -62,8 +66,7 @@ def resample_blocks(x: np.ndarray, sr_in: int, sr_out: int) -> Iterator[np.ndarr
             pos = np.arange(s, min(s + (1 << 18), n_out_total)) * step
             yield np.interp(pos, np.arange(x.size), x).astype(np.float32)
         return
-    core = q * max(1, 65536 // q)
-    margin = q * max(1, -(-1024 // q))
+    core, margin = _block(p, q)
     out_core, out_margin = core * p // q, margin * p // q
     produced = 0
     taper = None
@@ -85,6 +88,27 @@ def resample_blocks(x: np.ndarray, sr_in: int, sr_out: int) -> Iterator[np.ndarr
         y = y[:max(n_out_total - produced, 0)]
         produced += y.size
         yield y
+
+
+@functools.lru_cache(maxsize=None)
+def _block(p: int, q: int) -> tuple[int, int]:
+    """Input samples per resampling block (a multiple of ``q``, ~65536) and of margin each side (~1024): the
+    nearest block whose FFT lengths in and out have no prime factor above 11. 48 kHz input (p/q = 1/3) would
+    otherwise transform 3 · 13 · 1733 samples: ~15x slower, 58 ms for a 3-second line."""
+    margin = q * max(1, -(-1024 // q))
+    c0 = max(1, 65536 // q)
+    for c in sorted(range(max(1, c0 - 2048), c0 + 2048), key=lambda c: (abs(c - c0), c)):
+        n = c * q + 2 * margin
+        if _smooth(n) and _smooth(n // q * p):
+            return c * q, margin
+    return c0 * q, margin
+
+
+def _smooth(n: int) -> bool:
+    for f in (2, 3, 5, 7, 11):
+        while n % f == 0:
+            n //= f
+    return n == 1
 
 
 def resample(x: np.ndarray, sr_in: int, sr_out: int = RATE) -> np.ndarray:
@@ -120,6 +144,16 @@ _LEVEL = (_FREQS >= 100) & (_FREQS <= 4000)
 _DEEMPH = (1.0 / np.abs(1.0 - 0.97 * np.exp(-2j * np.pi * _FREQS / RATE)) ** 2)[_LEVEL].astype(np.float32)
 
 
+def spectrum(frames: np.ndarray, window: np.ndarray, nfft: int) -> np.ndarray:
+    """Power spectra (float64) of windowed float32 frames zero-padded to ``nfft``. The FFT computes in float64
+    either way (numpy 1.x; 2.x would compute float32 input in float32), but converting float32 frames inside it
+    cost ~1000 page faults a call; it gets them here windowed, converted and padded in one buffer."""
+    buf = np.zeros((frames.shape[0], nfft))
+    np.multiply(frames, window, out=buf[:, :frames.shape[1]])   # float32 products, stored as float64
+    power = np.abs(np.fft.rfft(buf))
+    return np.square(power, out=power)
+
+
 def raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
                 warps: Sequence[float] = (1.0,)) -> tuple[np.ndarray, np.ndarray]:
     """Cepstra (lifted; one set per frequency warp, shape (warps, frames, N_CEPS)) and energy in dB of every
@@ -138,9 +172,11 @@ def raw_frames(blocks: Iterator[np.ndarray], n_samples: int,
         for a in range(0, count, 4096):
             b = min(a + 4096, count)
             frames = np.lib.stride_tricks.sliding_window_view(buf[a * HOP:(b - 1) * HOP + WIN], WIN)[::HOP]
-            power = np.abs(np.fft.rfft(frames * _WINDOW, NFFT)) ** 2
-            energy[done + a:done + b] = 10.0 * np.log10(power[:, _LEVEL] @ _DEEMPH + 1e-10)
-            power = power.astype(np.float32)
+            power = np.empty((b - a, NFFT // 2 + 1), np.float32)
+            for c in range(0, b - a, BLOCK):
+                p = spectrum(frames[c:c + BLOCK], _WINDOW, NFFT)
+                energy[done + a + c:done + a + c + p.shape[0]] = 10.0 * np.log10(p[:, _LEVEL] @ _DEEMPH + 1e-10)
+                power[c:c + p.shape[0]] = p
             for w, bank in enumerate(banks):
                 logmel = np.log(power @ bank.T + 1e-8)
                 ceps[w, done + a:done + b] = (logmel @ _DCT.T) * _LIFTER
@@ -175,8 +211,10 @@ def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
     # (unless the live signal has no quieter part of its own: then the digital silence is the floor)
     floor = float(np.percentile(energy, 5))
     live = energy[energy > -90.0]
-    if live.size >= 10 and top - float(np.percentile(live, 5)) >= 20.0:
-        floor = float(np.percentile(live, 5))
+    if live.size >= 10:
+        live_floor = float(np.percentile(live, 5))
+        if top - live_floor >= 20.0:
+            floor = live_floor
     floor = max(floor, top - 70.0)
     threshold = floor + max(share * (top - floor), 6.0)
     loud = energy > threshold

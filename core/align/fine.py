@@ -67,7 +67,7 @@ class FineFrames:
         return (np.asarray(k) * HOP + WIN / 2) / RATE
 
     def frame(self, t: float) -> int:
-        return int(round((t * RATE - WIN / 2) / HOP))
+        return round((float(t) * RATE - WIN / 2) / HOP)   # Python floats: numpy scalars' round() is ~10x slower
 
 
 def _mel_bank() -> np.ndarray:
@@ -87,7 +87,7 @@ _WINDOW = np.hamming(WIN).astype(np.float32)
 
 def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     """Cepstra and energy of pre-emphasised audio every 2.5 ms (16 ms Hamming window)."""
-    from .features import resample
+    from .features import BLOCK, resample, spectrum
 
     x = np.asarray(samples, np.float32)
     if sample_rate != RATE:
@@ -95,10 +95,14 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     x = np.append(x[:1], x[1:] - 0.97 * x[:-1]).astype(np.float32)
     if x.size < WIN:
         x = np.pad(x, (0, WIN - x.size))
-    frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP] * _WINDOW
-    power = np.abs(np.fft.rfft(frames, NFFT)) ** 2
-    energy = 10.0 * np.log10(power.mean(axis=1) + 1e-10)
-    logmel = np.log(power @ _BANK.T + 1e-8)
+    frames = np.lib.stride_tricks.sliding_window_view(x, WIN)[::HOP]
+    mean_power, mel = np.empty(frames.shape[0]), np.empty((frames.shape[0], N_MELS))
+    for a in range(0, frames.shape[0], BLOCK):
+        power = spectrum(frames[a:a + BLOCK], _WINDOW, NFFT)
+        mean_power[a:a + BLOCK] = np.add.reduce(power, axis=1) / power.shape[1]   # mean()'s arithmetic
+        mel[a:a + BLOCK] = power @ _BANK.T
+    energy = 10.0 * np.log10(mean_power + 1e-10)
+    logmel = np.log(mel + 1e-8)
     ceps = logmel @ _DCT.T
     ceps = (ceps - ceps.mean(axis=0)) / (ceps.std(axis=0) + 1e-6)
     bands = np.stack([logmel[:, a:b].mean(axis=1) for a, b in BANDS], axis=1)
@@ -195,17 +199,24 @@ def transition_offsets(labels: Sequence[str], starts: np.ndarray, end: float) ->
     return out
 
 
-def mean_change(c: np.ndarray, w: int) -> np.ndarray:
+def mean_change(c: np.ndarray, w: int, cs: np.ndarray | None = None) -> np.ndarray:
     """Per frame k: the distance between the mean of the ``w`` frames after k and of the ``w`` before (one peak at
-    a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it)."""
+    a sudden change; two frames ``w`` apart would peak twice, either side of it, while one of them straddles it).
+    ``cs``: :func:`running_sum` of ``c`` when the caller has it."""
     n = c.shape[0]
     out = np.zeros(n)
     if n <= 2 * w + 1:
         return out
-    cs = np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
-    k = np.arange(w, n - w - 1)
-    out[k] = np.linalg.norm((cs[k + 1 + w] - cs[k + 1]) - (cs[k] - cs[k - w]), axis=1) / w
+    cs = running_sum(c) if cs is None else cs
+    m = n - 2 * w - 1   # frames k = w … n - w - 2
+    out[w:n - w - 1] = np.linalg.norm((cs[2 * w + 1:2 * w + 1 + m] - cs[w + 1:w + 1 + m]) - (cs[w:w + m] - cs[:m]),
+                                      axis=1) / w
     return out
+
+
+def running_sum(c: np.ndarray) -> np.ndarray:
+    """Row k: the sum (float64) of the first k rows of ``c``."""
+    return np.vstack([np.zeros((1, c.shape[1])), np.cumsum(c, axis=0, dtype=np.float64)])
 
 
 def spectral_snap(labels: Sequence[str], starts: np.ndarray, end: float, ff: FineFrames) -> np.ndarray:
