@@ -1,9 +1,9 @@
 """The up-front checks of a manifest's lines against the core (voices, rigs, fps, tags), each distinct value once.
 
 The checks that need the pipeline (the options, voices, rigs) are `Values`; with local workers a worker, which has
-the pipeline loaded already, answers them (`check_values`), so the client only reads the manifest: a first pass
-collects the values the lines use, and only a manifest with a problem is read a second time, to name each bad row
-and column in order exactly as a check in this process would.
+the pipeline loaded already, answers them (`check_values`) while the first lines run, and the client only reads
+the manifest: a first pass collects the values the lines use, and only a manifest with a problem is read a second
+time, to name each bad row and column in order exactly as a check in this process would.
 """
 
 from __future__ import annotations

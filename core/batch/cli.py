@@ -78,16 +78,13 @@ def main(argv: list[str]) -> int:
         print("expressive_speech batch: error: --jobs must be at least 1", file=err)
         return EXIT_BAD_INPUT
     early = None  # local workers start while the manifest is validated (a bad manifest stops them unused); one of
-    # them checks the voices and rigs, so this process never loads the pipeline
+    # them checks the voices and rigs, while the first lines run
     try:
-        from .workers import default_jobs, worker_context
+        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, run_batch
+        from .workers import default_jobs
 
         workers = 1 if args.dry_run or args.scheduler else args.jobs or default_jobs()
         if workers > 1:  # first: the workers' start is the longest wait of a short run
-            worker_context()
-        from .runner import TEXT_CHUNK, InlinePool, ProcessPool, run_batch
-
-        if workers > 1:
             early = ProcessPool(workers)
             early.start_workers()
         from .checks import start_validation

@@ -1,6 +1,5 @@
-"""Imported once by the forkserver (Linux) before it forks the batch workers: every module a line needs and the
-shipped rules load once, and every worker starts with them (a spawned worker would spend ~0.8 s CPU on them, and
-each forked one still ~0.05 s on what its first line would otherwise load)."""
+"""Imported before the batch workers start (Linux: by the client, which forks them, or by a forkserver; elsewhere by
+each worker): every module a line needs and the shipped rules load once, before the first line."""
 
 import espeakng_loader  # noqa: F401
 import soundfile  # noqa: F401

@@ -38,10 +38,10 @@ class InlinePool:
 
 
 def _warm(gate=None) -> None:
-    """Worker start: load the rule files once, before the first line; ``gate``: see `jobs.set_gate`."""
-    from .. import default_rules
+    """Worker start: the pipeline's modules and the rule files, before the first line; ``gate``: see
+    `jobs.set_gate`."""
+    from . import preload  # noqa: F401
 
-    default_rules()
     set_gate(gate)
 
 
@@ -65,8 +65,13 @@ class ProcessPool:
         self._retried: set[str] = set()
 
     def start_workers(self) -> None:
-        """Start the workers in the background: the forkserver's preload (the pipeline's imports, the rules)
-        and the forks overlap the client's own start (validating the manifest) instead of following it."""
+        """Start the workers now: their start (the pipeline's imports, the rules) overlaps the client's own
+        (validating the manifest) instead of following it. Forked workers start here, before the client has any
+        thread; spawned ones in the background (each start waits for its interpreter)."""
+        if self._context.get_start_method() == "fork":
+            for _ in range(self.workers):
+                self._pool.submit(_ready)  # the first one forks them all
+            return
         import threading
 
         def start() -> None:
@@ -79,7 +84,7 @@ class ProcessPool:
         threading.Thread(target=start, name="expressive-speech-workers", daemon=True).start()
 
     def _start(self):
-        from concurrent.futures import ProcessPoolExecutor  # after the forkserver's start: it costs ~20 ms
+        from concurrent.futures import ProcessPoolExecutor
 
         return ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_warm, initargs=(self._gate,))
 
@@ -100,6 +105,7 @@ class ProcessPool:
             return self._pool.submit(fn, *args)
         except BrokenProcessPool:
             self._pool.shutdown(wait=False, cancel_futures=True)
+            self._context = worker_context()  # the client has threads now: a forkserver
             self._pool = self._start()
             return self._pool.submit(fn, *args)
 

@@ -296,8 +296,9 @@ def test_a_local_worker_killed_midway_loses_no_line(tmp_path):
     killed = None
     deadline = time.monotonic() + 120
     while killed is None and proc.poll() is None and time.monotonic() < deadline:
-        workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
-                   if p.ppid() != proc.pid and p.is_running()]  # forked by the forkserver (or spawned)
+        workers = [p for p in psutil.Process(proc.pid).children(recursive=True) if p.is_running()
+                   and not (p.ppid() == proc.pid and "from multiprocessing" in " ".join(p.cmdline()))]
+        # forks of the client (Linux), or of a forkserver, or spawned: not a forkserver or resource tracker
         if workers and list(out.glob("*/" + STAMP)):
             workers[0].send_signal(signal.SIGKILL)
             killed = len(list(out.glob("*/" + STAMP)))
@@ -347,7 +348,7 @@ def test_a_local_job_is_written_by_its_worker_and_a_remote_one_carries_its_bytes
     assert blocked.files == () and blocked.duration == remote.duration
 
 
-def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipeline(tmp_path):
+def test_local_workers_check_the_voices_and_rigs(tmp_path):
     from expressive_speech.core.batch.checks import validate_lines
     from expressive_speech.core.batch.runner import ProcessPool
 
@@ -369,13 +370,27 @@ def test_local_workers_check_the_voices_and_rigs_and_the_client_loads_no_pipelin
     finally:
         pool.close()
     assert there.value.problems == here.value.problems and len(here.value.problems) == 5
-    code = ("import sys; from expressive_speech.core.cli import main; "
-            f"rc = main(['batch', {str(manifest)!r}, '--out', {str(tmp_path / 'o')!r}, '--jobs', '2', "
-            "'--no-progress']); "
-            "print(rc, sorted(m for m in ('numpy', 'expressive_speech.core.pipeline') if m in sys.modules))")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux forks its workers; elsewhere they spawn")
+def test_workers_are_forks_of_the_client_only_while_it_has_no_other_thread():
+    import threading
+
+    from expressive_speech.core.batch.workers import worker_context
+
+    code = ("from expressive_speech.core.batch.workers import worker_context; "
+            "print(worker_context().get_start_method())")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
-    assert r.stdout.splitlines()[-1] == "0 []", r.stderr       # validated, run and written: all in the workers
+    assert r.stdout.split() == ["fork"], r.stderr  # a fresh client: no second interpreter to start
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:  # a fork of a threaded process may deadlock in a lock another thread held (a broken pool's replacement)
+        assert worker_context().get_start_method() == "forkserver"
+    finally:
+        stop.set()
+        thread.join()
 
 
 def test_the_last_lines_go_longest_first_and_the_report_keeps_the_manifest_order(tmp_path):
