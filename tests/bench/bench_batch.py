@@ -73,7 +73,9 @@ class Ceiling:
         self.jobs = jobs
         self.pool = multiprocessing.get_context("spawn").Pool(jobs)
         self.pool.map(_spin, [1000] * jobs, chunksize=1)  # started
-        self.rate = 2_000_000 / self.pool.apply(_spin, (2_000_000,))  # iterations a second, roughly
+        # iterations a second when the machine lets one process run (the fastest of three): fixed for the run, so
+        # a spinner's length follows its --jobs 1 run's, not the last spinner's luck
+        self.rate = max(2_000_000 / self.pool.apply(_spin, (2_000_000,)) for _ in range(3))
         self.n = 0
 
     def size(self, seconds: float) -> None:
@@ -82,9 +84,7 @@ class Ceiling:
     def one(self) -> float:
         t = time.perf_counter()
         self.pool.apply(_spin, (self.n,))
-        seconds = time.perf_counter() - t
-        self.rate = self.n / seconds  # the next one closer to its run's length
-        return seconds
+        return time.perf_counter() - t
 
     def many(self) -> float:
         t = time.perf_counter()
