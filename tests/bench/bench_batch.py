@@ -73,8 +73,8 @@ class Ceiling:
         self.jobs = jobs
         self.pool = multiprocessing.get_context("spawn").Pool(jobs)
         self.pool.map(_spin, [1000] * jobs, chunksize=1)  # started
-        # iterations a second when the machine lets one process run (the fastest of three): fixed for the run, so
-        # a spinner's length follows its --jobs 1 run's, not the last spinner's luck
+        # iterations a second when the machine lets one process run: the fastest seen so far (a first guess, then
+        # each single spinner's), so a spinner's length follows its --jobs 1 run's, not the last spinner's luck
         self.rate = max(2_000_000 / self.pool.apply(_spin, (2_000_000,)) for _ in range(3))
         self.n = 0
 
@@ -84,7 +84,9 @@ class Ceiling:
     def one(self) -> float:
         t = time.perf_counter()
         self.pool.apply(_spin, (self.n,))
-        return time.perf_counter() - t
+        seconds = time.perf_counter() - t
+        self.rate = max(self.rate, self.n / seconds)
+        return seconds
 
     def many(self) -> float:
         t = time.perf_counter()
