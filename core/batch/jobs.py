@@ -106,11 +106,29 @@ def _scratch_folder() -> Path:
     if _scratch is None:
         from multiprocessing.util import Finalize  # at exit, also in a forked worker (which skips atexit)
 
-        _scratch = Path(tempfile.mkdtemp(prefix="es-batch-"))
+        _sweep_dead(Path(tempfile.gettempdir()))
+        _scratch = Path(tempfile.mkdtemp(prefix=f"es-batch-{os.getpid()}-"))
         Finalize(None, shutil.rmtree, (_scratch,), {"ignore_errors": True}, exitpriority=0)
         for sub in ("rules", "rig", "audio", "timings", "out"):
             (_scratch / sub).mkdir()
     return _scratch
+
+
+def _sweep_dead(tmp: Path) -> None:
+    """Remove the scratch folders of batch workers that are gone: one killed by a signal (a crash, the OOM killer,
+    a Dask nanny's restart) skips its exit handlers. POSIX only: there ``kill(pid, 0)`` asks without signalling."""
+    if os.name != "posix":
+        return
+    for folder in tmp.glob("es-batch-*-*"):
+        pid = folder.name.split("-")[2]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except OSError:   # alive, another user's
+            pass
 
 
 def _empty(folder: Path) -> None:

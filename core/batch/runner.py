@@ -139,8 +139,12 @@ class ProcessPool:
         return self.submit(job)
 
     def close(self, cancel: bool = False) -> None:
+        """Stop the workers (``cancel``: lines not started are dropped; those running end at the verdict, which
+        this gives as no, or with their line). It waits for them: a pool left shutting down raced the interpreter's
+        exit (CPython 3.11's exit hook of concurrent.futures woke a closed pipe: a 'Bad file descriptor'
+        traceback after a bad manifest's one-line error, now and then)."""
         self.decide(False)  # no worker is left waiting for a verdict
-        self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        self._pool.shutdown(wait=True, cancel_futures=cancel)
 
 
 def _progress(total: int, enabled: bool):

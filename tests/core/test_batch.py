@@ -447,3 +447,22 @@ def test_chunked_tasks_keep_the_order_the_bytes_and_resume(tmp_path):
     lines = json.loads((tmp_path / "two" / "report.json").read_text())["lines"]
     assert [e["id"] for e in lines] == [r["id"] for r in rows]
     assert [e["id"] for e in lines if e["status"] == "ok"] == ["c03", "c17", "c38"] and summary["skipped"] == 37
+
+
+@pytest.mark.skipif(os.name != "posix", reason="a process's liveness is asked with kill(pid, 0) on POSIX only")
+def test_a_killed_workers_scratch_folder_goes_with_the_next_run(tmp_path):
+    (tmp_path / "m.csv").write_text("id,text\na,Hello there.\n")
+    tmp = tmp_path / "tmp"
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp / f"es-batch-{int(dead.stdout)}-x1y2z3" / "out"   # its process is gone
+    alive = tmp / f"es-batch-{os.getpid()}-a1b2c3" / "out"        # this one's is not
+    old = tmp / "es-batch-q9w8e7"                                 # no process in its name: not ours to judge
+    for folder in (stale, alive, old):
+        folder.mkdir(parents=True)
+    (stale / "speech.wav").write_bytes(b"RIFF")
+    env = {**os.environ, "TMPDIR": str(tmp), "PYTHONPATH": os.pathsep.join([PARENT, os.environ.get("PYTHONPATH", "")])}
+    r = subprocess.run([sys.executable, "-m", "expressive_speech", "batch", str(tmp_path / "m.csv"), "--out",
+                        str(tmp_path / "out"), "--jobs", "1", "--no-progress"], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp.iterdir()) == sorted([alive.parent.name, old.name])
