@@ -70,7 +70,7 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     silences (core/align/pauses.py); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
     at silences, per-transition offsets; between two phones the best of the candidates within 30 ms by
     core/align/placement.py); short schwas that sound like the speaker's front vowels become ``ih``
-    (core/align/reduced.py)."""
+    (core/align/reduced.py); a sound two words share goes to the word hand labels give it (core/align/geminates.py)."""
     from .features import FRAME, features
     from .geminates import join_geminates
     from .resegment import resegment
