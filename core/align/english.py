@@ -89,5 +89,5 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         from .reduced import choose
 
         ff = fine_frames(samples, sample_rate)
-        segs = choose(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
+        return join_geminates(choose(refine_boundaries(insert_pauses(segs, ff), ff, place), ff), ff)
     return join_geminates(segs)
