@@ -69,8 +69,9 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
     frames, each boundary within the resegmenter's band of the model's; pauses it left out between words become
     silences (core/align/pauses.py); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
     at silences, per-transition offsets; between two phones the best of the candidates within 30 ms by
-    core/align/placement.py); short schwas that sound like the speaker's front vowels become ``ih``
-    (core/align/reduced.py); a sound two words share goes to the word hand labels give it (core/align/geminates.py)."""
+    core/align/placement.py); the phones next to a stop kept out of its silent closure (core/align/closures.py);
+    short schwas that sound like the speaker's front vowels become ``ih`` (core/align/reduced.py); a sound two words
+    share goes to the word hand labels give it (core/align/geminates.py)."""
     from .features import FRAME, features
     from .geminates import join_geminates
     from .resegment import resegment
@@ -83,11 +84,13 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         ns[0], ne[-1] = 0.0, segs[-1].end
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
     if fine and len(segs) > 1:
+        from .closures import own_closures
         from .fine import fine_frames, refine_boundaries
         from .pauses import insert_pauses
         from .placement import place
         from .reduced import choose
 
         ff = fine_frames(samples, sample_rate)
-        return join_geminates(choose(refine_boundaries(insert_pauses(segs, ff), ff, place), ff), ff)
+        segs = own_closures(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
+        return join_geminates(choose(segs, ff), ff)
     return join_geminates(segs)

@@ -7,7 +7,7 @@ import pytest
 from . import human_confidence, timings
 from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
 
-# (tune floor, check floor) — reached: onset 5.1 / 5.8 ms, p90 27.9 / 33.3 ms, within 20 ms 86.5 / 85.0 %, viseme
+# (tune floor, check floor) — reached: onset 4.8 / 5.8 ms, p90 27.2 / 33.3 ms, within 20 ms 86.9 / 85.0 %, viseme
 # 87.2 / 85.4 %; issue 11's target in the comment. The check speakers' p90 is 38.0 ms with the shared-sound rule the
 # tuning speakers show (core/align/geminates.py); two phonetic cases of it were found among the check speakers' own
 # errors ("his scalp": z devoiced into s; "just saw": an unsaid t), so 33.3 is not wholly held out. Before the
