@@ -39,7 +39,8 @@ def boundaries(u: dict, phoneset) -> list[dict]:
     starts = fine.speech_onsets(labels, np.array([s.start for s in segs]), end, ff)
     starts = fine.transition_offsets(labels, starts, end)
     feats = placement.frame_features(ff)
-    gold = [p for p in human.gold_phones(human.read_tsv(u["phones"])) if p[0] != "sil"]
+    word_starts = [w[0] for w in human.read_tsv(u["words"])]
+    gold = [p for p in human.gold_phones(human.read_tsv(u["phones"]), word_starts) if p[0] != "sil"]
     ours = [k for k, lab in enumerate(labels) if lab != "sil"]
     out = []
     for i, j in human.align_labels([p[0] for p in gold], [human.fold(labels[k]) for k in ours]):

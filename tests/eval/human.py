@@ -15,6 +15,7 @@ import os
 import re
 import sys
 import time
+from typing import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -61,9 +62,10 @@ def same(a: str, b: str) -> bool:
     return a == b or (a == "dx" and b in ("t", "d")) or (b == "dx" and a in ("t", "d"))
 
 
-def gold_phones(rows: list[tuple[float, float, str]]) -> list[tuple[str, float, float]]:
+def gold_phones(rows: list[tuple[float, float, str]], word_starts: Sequence[float] = ()) -> list[tuple[str, float, float]]:
     """TIMIT rows → folded (phone, start, end): a closure followed by its stop starts that stop, an unreleased
-    closure is its stop, a glottal stop q gives its time to the phone before."""
+    closure is its stop, a glottal stop q gives its time to the phone after when it starts a word (``word_starts``,
+    as ../shared/tools/score_human.py does), else to the phone before."""
     out: list[list] = []
     i = 0
     while i < len(rows):
@@ -76,7 +78,9 @@ def gold_phones(rows: list[tuple[float, float, str]]) -> list[tuple[str, float, 
                 continue
             out.append([CLOSURES[lab][0], s, e])
         elif lab == "q":
-            if out and out[-1][0] != "sil":
+            if any(abs(s - w) < 1e-4 for w in word_starts) and i + 1 < len(rows):
+                rows[i + 1] = (s, rows[i + 1][1], rows[i + 1][2])
+            elif out and out[-1][0] != "sil":
                 out[-1][2] = e
             elif i + 1 < len(rows):
                 rows[i + 1] = (s, rows[i + 1][1], rows[i + 1][2])
@@ -226,7 +230,7 @@ def run(group: str = "all", only: str | None = None, progress: bool = False) -> 
     wall = audio = 0.0
     for u in utterances(group, only):
         gw = read_tsv(u["words"])
-        gp = gold_phones(read_tsv(u["phones"]))
+        gp = gold_phones(read_tsv(u["phones"]), [w[0] for w in gw])
         duration = soundfile.info(str(u["wav"])).duration
         pw, pp, t, _ = align_one(u, phoneset)
         wall, audio = wall + t, audio + duration

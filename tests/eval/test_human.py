@@ -5,10 +5,10 @@ Floors are what the aligner reaches, with a little margin; issue 11's targets ar
 import pytest
 
 from . import human_confidence, timings
-from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, run
+from .human import CHECK_SPEAKERS, DATA, TUNE_SPEAKERS, format_report, gold_phones, run
 
-# (tune floor, check floor) — reached: onset 4.8 / 5.8 ms, p90 27.2 / 33.3 ms, within 20 ms 86.9 / 85.0 %, viseme
-# 87.2 / 85.4 %; issue 11's target in the comment. The check speakers' p90 is 38.0 ms with the shared-sound rule the
+# (tune floor, check floor) — reached: onset 4.8 / 5.8 ms, p90 27.2 / 33.3 ms, within 20 ms 87.3 / 85.2 %, viseme
+# 87.4 / 85.6 %; issue 11's target in the comment. The check speakers' p90 is 38.0 ms with the shared-sound rule the
 # tuning speakers show (core/align/geminates.py); two phonetic cases of it were found among the check speakers' own
 # errors ("his scalp": z devoiced into s; "just saw": an unsaid t), so 33.3 is not wholly held out. Before the
 # pauses, the line ends and the one-state re-segmentation it was 44.3 ms
@@ -30,6 +30,14 @@ def report():
 def test_the_groups_are_fixed_and_apart():
     assert len(TUNE_SPEAKERS) == 6 and len(CHECK_SPEAKERS) == 2
     assert not set(TUNE_SPEAKERS) & set(CHECK_SPEAKERS)
+
+
+def test_a_glottal_stop_goes_where_the_official_scorer_puts_it():
+    # "water [q] all": the q starts the word "all" → the vowel after it; "suit [q]": it ends a word → the phone before
+    rows = [(0.0, 0.1, "er"), (0.1, 0.2, "q"), (0.2, 0.3, "ao"), (0.3, 0.4, "ux"), (0.4, 0.5, "q"), (0.5, 0.6, "ix")]
+    assert gold_phones(list(rows), word_starts=[0.1, 0.5]) == [
+        ("er", 0.0, 0.1), ("aa", 0.1, 0.3), ("uw", 0.3, 0.5), ("ih", 0.5, 0.6)]
+    assert gold_phones(list(rows))[:2] == [("er", 0.0, 0.2), ("aa", 0.2, 0.3)]
 
 
 @pytest.mark.parametrize("k, group", [(0, "tune"), (1, "check")])
