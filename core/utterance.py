@@ -6,7 +6,7 @@ from __future__ import annotations
 import wave
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -98,8 +98,9 @@ class TimedSymbol:
 
 def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: PhoneSet, *, samples: np.ndarray,
                     sample_rate: int, duration: float, voice: str, rate: int, pitch: int, backend: str,
-                    pcm: np.ndarray | None = None) -> Utterance:
-    """Map a backend's timed IPA symbols onto phone ids and the script's words."""
+                    pcm: np.ndarray | None = None, count: Callable[[str], int] | None = None) -> Utterance:
+    """Map a backend's timed IPA symbols onto phone ids and the script's words; ``count`` (a word's phonemes
+    said alone) lets a word the engine joined to the one before take its own phonemes back (core/ownership.py)."""
     phones: list[Phone] = []
     warnings: list[str] = []
     reported: set[str] = set()
@@ -112,7 +113,7 @@ def build_utterance(script: Script, symbols: Sequence[TimedSymbol], phoneset: Ph
             start, ipa = last.start, last.ipa
         phones.append(Phone(phone, ipa, start, end, word, stress))
 
-    symbols = own_words(script, _unmerge(symbols, sample_rate))
+    symbols = own_words(script, _unmerge(symbols, sample_rate), count)
     cursor = 0.0
     engine_char, engine_word, begun = None, 0, set()
     split: dict[str, tuple] = {}  # an eSpeak phoneme name → its phone ids, worked out once per name

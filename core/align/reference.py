@@ -13,6 +13,7 @@ import numpy as np
 from ..phonemes import PhoneSet
 from ..script import Script
 from ..speech import espeak
+from ..speech.phonemize import phoneme_count
 from ..utterance import TimedSymbol, Utterance, build_utterance
 from .features import HOP, RATE, Features, Rendition, normalise, raw_frames, resample_blocks
 
@@ -92,5 +93,6 @@ def reference(script: Script, phoneset: PhoneSet, voice: str = REFERENCE_VOICE, 
     if len(warps) > 1:
         feats = [feats] + [Rendition(c, energy) for c in per_warp[1:]]
     utt = build_utterance(script, symbols, phoneset, samples=np.zeros(0, np.float32), sample_rate=sr,
-                          duration=offset / sr, voice=voice, rate=rate, pitch=50, backend="espeak")
+                          duration=offset / sr, voice=voice, rate=rate, pitch=50, backend="espeak",
+                          count=phoneme_count(espeak.voice_language(voice)))
     return feats, utt

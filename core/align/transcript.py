@@ -24,6 +24,10 @@ CONFIDENCE_THRESHOLD = 0.25
 # a line whose median word confidence is below this is reported as not matching its audio: on the eval sets
 # 95 % of lines aligned to another sentence's audio fall below it, and 95 % of correct ones stay above
 MISMATCH_MEDIAN = 0.25
+# … or whose words are this share or more below CONFIDENCE_THRESHOLD (5 words or more): for a correct line each
+# word has a one-in-ten chance of it, so 4 of 10 happen to 1.3 % of lines, 6 of 15 to 0.2 %. Synthetic lines
+# aligned to another sentence's audio: 47 → 59 of 72 said so (3 eSpeak voices, none of 36 correct lines)
+MISMATCH_SHARE = 0.4
 # s: mapped boundaries move this much earlier. Labelled speech (Festival's diphone and HTS voices) puts a
 # boundary 7–15 ms before eSpeak's events and the spectral change; eSpeak's own renditions put it 2 ms before
 # ours. Half the labelled-speech lead serves both conventions within a few ms
@@ -79,7 +83,8 @@ def align_transcript(samples: np.ndarray, sample_rate: int, script: Script, phon
     conf = tuple(w.confidence for w in words)
     warnings = list(first.warnings)
     low = [(w, c) for w, c in zip(words, conf) if c < threshold]
-    if len(words) >= 3 and float(np.median(conf)) < MISMATCH_MEDIAN:
+    if len(words) >= 3 and (float(np.median(conf)) < MISMATCH_MEDIAN
+                            or (len(words) >= 5 and len(low) >= MISMATCH_SHARE * len(words))):
         if max(conf) < 0.05:
             raise AudioError("the transcript does not match the audio: no word could be aligned with any "
                              "confidence (check that the text is what is spoken)")

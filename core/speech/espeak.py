@@ -20,6 +20,7 @@ from ..phonemes import PhoneSet
 from ..prosody import ProsodyRules, needs_ssml, to_ssml, word_prosody
 from ..script import Script
 from ..utterance import TimedSymbol, Utterance, build_utterance
+from .phonemize import phoneme_count
 
 AUDIO_OUTPUT_SYNCHRONOUS = 0x02
 INITIALIZE_PHONEME_EVENTS = 0x0001
@@ -299,7 +300,8 @@ def speak(script: Script, phoneset: PhoneSet, *, voice: str = "en-us", rate: int
     raw = synthesize_script(script, voice, rate, pitch, progress, prosody)
     sr, n = raw.sample_rate, raw.samples.size
     return build_utterance(script, timed_symbols(raw), phoneset, samples=raw.samples, sample_rate=sr,
-                           duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak", pcm=raw.pcm)
+                           duration=n / sr, voice=voice, rate=rate, pitch=pitch, backend="espeak", pcm=raw.pcm,
+                           count=phoneme_count(voice_language(voice)))
 
 
 def list_voices() -> list[tuple[str, str, str]]:

@@ -8,48 +8,16 @@ Model (documented in rules/phonemes.toml): each phone lasts its inherent duratio
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from ..errors import BackendError
 from ..phonemes import PhoneSet
 from ..script import Script
 from ..utterance import TimedSymbol, Utterance, build_utterance
+from .phonemize import phonemize_words
 
 PAD = 0.05
 CLAUSE_PAUSE, SENTENCE_PAUSE = 0.2, 0.4
-_backends: dict[str, object] = {}
-_lock = threading.Lock()
-
-
-def _backend(language: str):
-    with _lock:
-        if language not in _backends:
-            try:
-                import espeakng_loader
-                from phonemizer.backend import EspeakBackend
-                from phonemizer.backend.espeak.wrapper import EspeakWrapper
-            except ImportError as exc:
-                raise BackendError(f"silent mode needs phonemizer and espeakng-loader: {exc}") from None
-            EspeakWrapper.set_library(espeakng_loader.get_library_path())
-            EspeakWrapper.set_data_path(espeakng_loader.get_data_path())
-            try:
-                _backends[language] = EspeakBackend(language, with_stress=True, preserve_punctuation=False,
-                                                    language_switch="remove-flags")
-            except RuntimeError as exc:
-                raise BackendError(f"unknown eSpeak voice/language {language!r}: {exc}") from None
-        return _backends[language]
-
-
-def phonemize_words(words: list[str], language: str) -> list[list[str]]:
-    """eSpeak phoneme names (IPA, with stress marks) for each word, through phonemizer."""
-    from phonemizer.separator import Separator
-
-    backend = _backend(language)
-    with _lock:
-        out = backend.phonemize(words, separator=Separator(phone="_", word=" ", syllable=None), strip=True)
-    return [[u for u in line.replace(" ", "_").split("_") if u] for line in out]
 
 
 def timed_symbols(script: Script, phoneset: PhoneSet, *, voice: str, rate: int) -> tuple[list[TimedSymbol], float]:

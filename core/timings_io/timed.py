@@ -100,7 +100,7 @@ def _pronounced(script: Script, spans, phoneset: PhoneSet, language: str) -> lis
     """A words-only file's phones: each word pronounced by eSpeak (phonemizer), its phones spread over the word's
     span in proportion to their inherent durations. BackendError when the words cannot be pronounced."""
     from ..speech.espeak import voice_language
-    from ..speech.silent import phonemize_words
+    from ..speech.phonemize import phonemize_words
 
     units = phonemize_words([w.text for w in script.words], voice_language(language))
     phones = []

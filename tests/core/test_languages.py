@@ -13,7 +13,7 @@ import pytest
 
 from expressive_speech.core import RuleBook, Settings, animate, perform, speak
 from expressive_speech.core.cli import main
-from expressive_speech.core.speech.silent import phonemize_words
+from expressive_speech.core.speech.phonemize import phonemize_words
 from expressive_speech.core.visemes import MOUTH_SHAPES
 
 # A few dozen varied sentences and words per language, chosen to make eSpeak emit the

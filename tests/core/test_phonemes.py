@@ -5,7 +5,7 @@ import pytest
 from expressive_speech.core import RuleBook, Settings, parse
 from expressive_speech.core.phonemes import load_phoneset
 from expressive_speech.core.utterance import TimedSymbol, build_utterance
-from expressive_speech.core.speech.silent import phonemize_words
+from expressive_speech.core.speech.phonemize import phonemize_words
 
 # Words chosen to make eSpeak en-us emit each of its phonemes (the r-coloured vowels,
 # syllabic n, the flap, the glottal stop, ᵻ, ɐ, iə …), plus ordinary running text.
