@@ -19,6 +19,12 @@ MAX_SECONDS = 120.0
 # 33.1 ms, viseme 86.8 → 87.0 %; 4 of the 6 speakers gain, one loses 0.7 points); 3 did worse. The eSpeak-reference
 # aligner keeps 2, fitted on synthetic voices
 RESEGMENT_STATES = 1
+# dB between the line's noise floor and its speech level (pre-emphasised frame energy) below which the refinements
+# that read quiet frames (pauses, closures, onsets and ends at silences) are left out: in noise, weak sounds are as
+# quiet as a pause. Clean human speech spans 37–54 dB (5th–95th percentile of the human set), white noise at 20 dB
+# SNR 11–18, pink at 15 dB 14–20; with them left out there, onset p90 77.9 → 42.2 ms and boundaries within 20 ms
+# 70.3 → 81.4 % (white; the first pass alone: 44.7 ms, 75.1 %)
+NOISY_RANGE = 30.0
 NO_PATH = ("the transcript may not match the audio: PocketSphinx's model of English speech found no way to say "
            "it in this recording (timed by the eSpeak-reference aligner instead); check the text")
 
@@ -67,7 +73,7 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
            fine: bool = True) -> list[Segment]:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
     frames, each boundary within the resegmenter's band of the model's; pauses it left out between words become
-    silences (core/align/pauses.py); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
+    silences (core/align/pauses.py, not in a noisy recording: NOISY_RANGE); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
     at silences, per-transition offsets; between two phones the best of the candidates within 30 ms by
     core/align/placement.py); the phones next to a stop kept out of its silent closure (core/align/closures.py);
     short schwas that sound like the speaker's front vowels become ``ih`` (core/align/reduced.py); a sound two words
@@ -85,12 +91,17 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
         segs = [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, ns, ne)]
     if fine and len(segs) > 1:
         from .closures import own_closures
+        from .features import levels
         from .fine import fine_frames, refine_boundaries
-        from .pauses import insert_pauses
+        from .pauses import edge_silences, insert_pauses
         from .placement import place
         from .reduced import choose
 
         ff = fine_frames(samples, sample_rate)
-        segs = own_closures(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
+        floor, top = levels(ff.energy) if ff.energy.size else (0.0, 0.0)
+        if top - floor >= NOISY_RANGE:
+            segs = own_closures(refine_boundaries(insert_pauses(edge_silences(segs, ff), ff), ff, place), ff)
+        else:
+            segs = refine_boundaries(segs, ff, place, energy=False)
         return join_geminates(choose(segs, ff), ff)
     return join_geminates(segs)

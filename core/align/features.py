@@ -201,10 +201,9 @@ def _with_tail(blocks: Iterator[np.ndarray], pad: int) -> Iterator[np.ndarray]:
     yield np.zeros(pad, np.float32)  # the last frames see zeros past the end
 
 
-def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
-    """Frames louder than an adaptive threshold ``share`` of the way from the noise floor to the speech level."""
-    if energy.size == 0:
-        return np.zeros(0, bool)
+def levels(energy: np.ndarray) -> tuple[float, float]:
+    """(noise floor, speech level) in dB of per-frame energies (5th and 95th percentiles, the floor at most 70 dB
+    down)."""
     top = float(np.percentile(energy, 95))
     # the noise floor of the live signal: digital silence (padding, gated synthesizer output) would drag a
     # percentile far below a synthesizer's or a room's own floor and let quiet pauses count as speech
@@ -215,7 +214,14 @@ def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
         live_floor = float(np.percentile(live, 5))
         if top - live_floor >= 20.0:
             floor = live_floor
-    floor = max(floor, top - 70.0)
+    return max(floor, top - 70.0), top
+
+
+def speech_mask(energy: np.ndarray, share: float = 0.3) -> np.ndarray:
+    """Frames louder than an adaptive threshold ``share`` of the way from the noise floor to the speech level."""
+    if energy.size == 0:
+        return np.zeros(0, bool)
+    floor, top = levels(energy)
     threshold = floor + max(share * (top - floor), 6.0)
     loud = energy > threshold
     # close 1–2 frame gaps and drop isolated clicks

@@ -109,17 +109,20 @@ def fine_frames(samples: np.ndarray, sample_rate: int) -> FineFrames:
     return FineFrames(ceps.astype(np.float32), energy.astype(np.float32), bands.astype(np.float32))
 
 
-def refine_boundaries(segs: Sequence[Segment], ff: FineFrames, snap: Callable | None = None) -> list[Segment]:
+def refine_boundaries(segs: Sequence[Segment], ff: FineFrames, snap: Callable | None = None,
+                      energy: bool = True) -> list[Segment]:
     """The whole refinement in order: onsets after silences, transition offsets, boundaries between phones
-    placed by ``snap`` (default: the spectral snap), ends before silences. Labels, words and the number of
-    segments stay as they are."""
+    placed by ``snap`` (default: the spectral snap), ends before silences (the onsets and ends only with
+    ``energy``). Labels, words and the number of segments stay as they are."""
     starts = np.array([s.start for s in segs], np.float64)
     labels = [s.phone for s in segs]
     ends_at = segs[-1].end if segs else 0.0
-    starts = speech_onsets(labels, starts, ends_at, ff)
+    if energy:
+        starts = speech_onsets(labels, starts, ends_at, ff)
     starts = transition_offsets(labels, starts, ends_at)
     starts = (snap or spectral_snap)(labels, starts, ends_at, ff)
-    starts = speech_ends(labels, starts, ends_at, ff)
+    if energy:
+        starts = speech_ends(labels, starts, ends_at, ff)
     ends = np.append(starts[1:], ends_at)
     return [Segment(s.phone, float(a), float(b), s.word) for s, a, b in zip(segs, starts, ends)]
 

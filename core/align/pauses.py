@@ -1,5 +1,6 @@
 """Pauses the first pass left out: a quiet stretch where one word meets the next, inside the phones either side
-(vowels, strong fricatives and glides; not a stop's closure), becomes a silence of its own."""
+(vowels, strong fricatives and glides; not a stop's closure), becomes a silence of its own; so does the quiet
+start (end) of a line whose first (last) phone the first pass stretched to the edge of the file."""
 
 from __future__ import annotations
 
@@ -57,6 +58,29 @@ def insert_pauses(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
         out[k - 1:k + 1] = [Segment(a.phone, a.start, s, a.word), Segment("sil", s, e, None),
                             Segment(b.phone, e, b.end, b.word)]
         k += 2
+    return out
+
+
+def edge_silences(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
+    """A first phone that starts at the file's start (a last one that ends at its end) over quiet frames: the
+    quiet part before the first loud frame (after the last) becomes a ``sil`` when it is at least MIN_PAUSE long
+    (in a hum or a room's rumble the first pass took the quiet lead-in for an initial stop's closure)."""
+    out = list(segs)
+    if not out or ff.energy.size == 0:
+        return out
+    loud = np.flatnonzero(speech_mask(ff.energy, QUIET))
+    if loud.size == 0:
+        return out
+    first = out[0]
+    if first.phone != "sil" and first.word is not None and first.start <= 0.0:
+        t = min(float(ff.time(loud[0])), first.end - KEEP)
+        if t - first.start >= MIN_PAUSE:
+            out[:1] = [Segment("sil", first.start, t, None), Segment(first.phone, t, first.end, first.word)]
+    last = out[-1]
+    if last.phone != "sil" and last.word is not None:      # the first pass's segments reach the file's end
+        t = max(float(ff.time(loud[-1])), last.start + KEEP)
+        if last.end - t >= MIN_PAUSE:
+            out[-1:] = [Segment(last.phone, last.start, t, last.word), Segment("sil", t, last.end, None)]
     return out
 
 

@@ -28,6 +28,9 @@ PAD = 0.3
 # s added to every boundary: a frame's analysis window is centred 12.5 ms past its start; on the tuning speakers
 # PocketSphinx's boundaries came out 7.5 ms early (median) against hand labels
 OFFSET = 0.0075
+# the peak level every recording is scaled to for the decoder (−6 dBFS; on the human set 0.25–0.9 align alike)
+PEAK = 0.5
+DITHER = 4.0 / 32767    # rms of the noise added to it (4 steps of 16-bit audio; 1–8 align clean files alike)
 SPHINX_PHONES = frozenset("aa ae ah ao aw ay b ch d dh eh er ey f g hh ih iy jh k l m n ng ow oy p r s sh t th "
                           "uh uw v w y z zh".split())
 # our phone ids PocketSphinx's model lacks → the nearest of its own (by mouth and sound); "q" is dropped
@@ -125,7 +128,7 @@ def tokens(script: Script) -> list[tuple[str, int]]:
 
 def espeak_pronunciation(token: str, phoneset: PhoneSet) -> tuple[str, ...]:
     """A word CMUdict lacks, pronounced by eSpeak NG (en-us) and mapped to PocketSphinx's phones."""
-    from ..speech.silent import phonemize_words
+    from ..speech.phonemize import phonemize_words
 
     units = phonemize_words([token], "en-us")[0]
     out: list[str] = []
@@ -200,13 +203,17 @@ def _register(dec, token: str, prons: Sequence[tuple[str, ...]]) -> str:
 
 
 def pcm16(samples: np.ndarray, sample_rate: int, pad: float = 0.0) -> bytes:
-    """Mono float samples at any rate → 16 kHz 16-bit PCM bytes for the decoder, ``pad`` s of quiet each side
-    (noise at the level of the recording's quietest frames)."""
+    """Mono float samples at any rate → 16 kHz 16-bit PCM bytes for the decoder, peaks at PEAK, ``pad`` s of quiet
+    each side (noise at the level of the recording's quietest frames)."""
     from .features import resample
 
     x = np.asarray(samples, np.float32)
     if sample_rate != RATE:
         x = resample(x, sample_rate, RATE)
+    if x.size:
+        # the decoder's front end is not level-blind: a take recorded 40 dB down lost words (5 of 692 of zero
+        # length) and a third of its boundaries within 20 ms; scaled to one peak level, it aligns as loud takes do
+        x = x * np.float32(PEAK / max(float(np.max(np.abs(x))), 1e-6))
     if pad > 0 and x.size:
         hop = 160
         n = x.size // hop
@@ -215,6 +222,9 @@ def pcm16(samples: np.ndarray, sample_rate: int, pad: float = 0.0) -> bytes:
         k = int(round(pad * RATE))
         rng = np.random.default_rng(0)
         x = np.concatenate([rng.normal(0.0, level, k), x, rng.normal(0.0, level, k)]).astype(np.float32)
+    # a little noise of its own (the same every run): stretches of digital silence (a take 45 dB down rounds its
+    # pauses to exact zeros) left the decoder with no path for 4 of the human set's 80 files
+    x = x + np.random.default_rng(1).normal(0.0, DITHER, x.size).astype(np.float32)
     return (np.clip(x, -1.0, 1.0) * 32767.0).astype("<i2").tobytes()
 
 
@@ -246,11 +256,13 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
         dec.reinit_feat()
         names = []
         kept = []
+        said: dict[int, tuple[str, ...]] = {}     # a word's first pronunciation: for one the decoder leaves no time
         for tok, w in toks:
             prons = (variants or {}).get(tok) or reduced_variants(with_weak_forms(pronunciations(tok, phoneset), tok))
             if prons:
                 names.append(_register(dec, tok, prons))
                 kept.append(w)
+                said.setdefault(w, prons[0])
         if not names:
             return None
         try:
@@ -287,7 +299,37 @@ def first_pass(samples: np.ndarray, sample_rate: int, script: Script, phoneset: 
                 segs.append(Segment(lab, min(max(a, 0.0), duration), min(max(b, 0.0), duration), word))
         if k != len(kept):
             return None
-    return FirstPass(_contiguous(segs, duration), {w: s / max(n, 1.0) for w, (s, n) in scores.items()}, silences)
+    segs = _every_word_timed(_contiguous(segs, duration), said)
+    return FirstPass(segs, {w: s / max(n, 1.0) for w, (s, n) in scores.items()}, silences)
+
+
+def _every_word_timed(segs: list[Segment], said: dict[int, tuple[str, ...]]) -> list[Segment]:
+    """A word the decoder gave no time (placed in the padding past the audio's end, or in no frames at all) gets
+    its first pronunciation's phones, evenly, in the half of the segment next to its neighbour: the silence after
+    the word before (else that word's last phone), for a first word the silence before the word after (else its
+    first phone). Every word then has phones and a duration; the refinement places them."""
+    have = {s.word for s in segs if s.word is not None}
+    for w in sorted(set(said) - have):
+        prev = [k for k, s in enumerate(segs) if s.word is not None and s.word < w]
+        nxt = [k for k, s in enumerate(segs) if s.word is not None and s.word > w]
+        if prev:
+            k = prev[-1] + 1 if prev[-1] + 1 < len(segs) and segs[prev[-1] + 1].phone == "sil" else prev[-1]
+            later = k == prev[-1]           # the word takes the host's later half
+        elif nxt:
+            k = nxt[0] - 1 if nxt[0] > 0 and segs[nxt[0] - 1].phone == "sil" else nxt[0]
+            later = k != nxt[0]
+        else:
+            continue
+        host = segs[k]
+        mid = (host.start + host.end) / 2
+        a, b = (mid, host.end) if later else (host.start, mid)
+        cut = np.linspace(a, b, len(said[w]) + 1)
+        new = [Segment(ph, float(x), float(y), w) for ph, x, y in zip(said[w], cut[:-1], cut[1:])]
+        if later:
+            segs[k:k + 1] = [Segment(host.phone, host.start, mid, host.word)] + new
+        else:
+            segs[k:k + 1] = new + [Segment(host.phone, mid, host.end, host.word)]
+    return segs
 
 
 def _contiguous(segs: list[Segment], duration: float) -> list[Segment]:

@@ -63,3 +63,16 @@ def test_an_h_as_loud_as_speech_is_not_a_pause():
             Segment("iy", 0.62, 0.92, 1), Segment("sil", 0.92, 1.12, None)]
     x = _audio([(0.2, 0.0), (0.3, 0.3), (0.12, 0.05), (0.3, 0.3), (0.2, 0.0)])
     assert [s.phone for s in pauses.insert_pauses(segs, fine.fine_frames(x, SR))] == [s.phone for s in segs]
+
+
+def test_a_quiet_lead_in_and_tail_given_to_the_edge_phones_become_silences():
+    # a hum-like lead-in the first pass took for the first word's stop closure, and a tail the last vowel kept
+    segs = [Segment("d", 0.0, 0.25, 0), Segment("aa", 0.25, 0.5, 0), Segment("iy", 0.5, 1.12, 1)]
+    out = pauses.edge_silences(segs, fine.fine_frames(X, SR))
+    assert [s.phone for s in out] == ["sil", "d", "aa", "iy", "sil"]
+    assert abs(out[1].start - 0.2) < 0.015 and abs(out[-1].start - 0.92) < 0.015
+    assert [s.word for s in out] == [None, 0, 0, 1, None] and all(a.end == b.start for a, b in zip(out, out[1:]))
+    # a line that is loud from its first frame to its last keeps its edges
+    loud = _audio([(0.5, 0.3)])
+    segs = [Segment("aa", 0.0, 0.25, 0), Segment("iy", 0.25, 0.5, 1)]
+    assert pauses.edge_silences(segs, fine.fine_frames(loud, SR)) == segs

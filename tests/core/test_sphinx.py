@@ -162,3 +162,57 @@ def test_weak_forms_of_function_words_are_offered_after_the_dictionarys():
     assert ("ah", "n") in out[3] and ("n",) in out[3]
     assert out[4] == []                                   # nothing to say stays nothing
     assert all(p for alts in out for p in alts) and all(len(set(a)) == len(a) for a in out)
+
+
+def _onset_errors(utt, take, lead: float = 0.0) -> np.ndarray:
+    assert [w.text for w in utt.words] == [w.text for w in take.words]
+    return np.array([abs(a.start - (b.start + lead)) for a, b in zip(utt.words, take.words)])
+
+
+@needs_sphinx
+def test_a_take_recorded_far_too_quietly_aligns_as_a_loud_one(take):
+    # 45 dB down in a 16-bit file: what is left of the speech is a few hundred steps of the format (before the
+    # decoder's input was scaled to one level: median 16 ms off against 8 at full level)
+    x = np.round(take.samples.astype(np.float64) * 0.006 * 32767) / 32767
+    utt = align_recording(parse(LINE), load_phoneset(), x.astype(np.float32), take.sample_rate, language="en-us")
+    loud = align_recording(parse(LINE), load_phoneset(), take.samples, take.sample_rate, language="en-us")
+    err = _onset_errors(utt, take)
+    assert np.median(err) <= np.median(_onset_errors(loud, take)) + 0.003, err
+    assert all(w.end > w.start for w in utt.words)
+
+
+@needs_sphinx
+def test_a_noisy_take_is_not_cut_up_by_its_quiet_frames(take):
+    # white noise 10 dB under the speech: weak sounds are as quiet as the pauses, so nothing may be split at
+    # "quiet" frames (before: median 54 ms off)
+    rng = np.random.default_rng(5)
+    x = take.samples.astype(np.float64)
+    level = np.sqrt(np.mean(x[np.abs(x) > 0.02 * np.abs(x).max()] ** 2))
+    noisy = (x + rng.normal(0.0, level * 10 ** (-10 / 20), x.size)).astype(np.float32)
+    utt = align_recording(parse(LINE), load_phoneset(), noisy, take.sample_rate, language="en-us")
+    err = _onset_errors(utt, take)
+    assert np.median(err) < 0.03 and err.max() < 0.15, err
+
+
+def test_a_word_the_decoder_left_no_time_gets_phones_beside_its_neighbour():
+    # "… to | us?" with "us" aligned into the padding past the file's end: it takes the silence's first half
+    S = sphinx.Segment
+    segs = [S("t", 1.7, 1.8, 4), S("uw", 1.8, 2.0, 4), S("sil", 2.0, 2.6, None)]
+    out = sphinx._every_word_timed(list(segs), {4: ("t", "uw"), 5: ("ah", "s")})
+    assert [(s.phone, s.word) for s in out] == [("t", 4), ("uw", 4), ("ah", 5), ("s", 5), ("sil", None)]
+    assert out[2].start == 2.0 and out[3].end == pytest.approx(2.3) and out[4].end == 2.6
+    # a first word, no silence before the next: it takes the next word's first phone's first half
+    out = sphinx._every_word_timed([S("b", 0.0, 0.2, 1), S("iy", 0.2, 0.4, 1)], {0: ("ah",), 1: ("b", "iy")})
+    assert [(s.phone, s.word) for s in out] == [("ah", 0), ("b", 1), ("iy", 1)]
+    assert out[0].end == out[1].start == pytest.approx(0.1)
+    assert all(a.end == pytest.approx(b.start) for a, b in zip(out, out[1:]))
+
+
+def test_words_espeak_says_as_one_get_their_own_phones():
+    # eSpeak reports "in the", "out of", "that the" as one word: the second had no phones and no duration
+    for text in ("Put it in the box, on the table.", "He went out of the house.", "That the movement was more."):
+        utt = synthesize(parse(text), load_phoneset())
+        for w in utt.words:
+            assert w.end > w.start and any(p.word == w.index for p in utt.phones), (text, w)
+    utt = synthesize(parse("He went out of the house."), load_phoneset())
+    assert [p.phone for p in utt.phones if p.word == 3] == ["ax", "v"]

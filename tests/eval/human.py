@@ -15,8 +15,8 @@ import os
 import re
 import sys
 import time
-from typing import Sequence
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -30,6 +30,9 @@ if __package__ in (None, ""):  # run as a script: this checkout importable as ex
     if not (_link / "expressive_speech").exists():
         os.symlink(_root, _link / "expressive_speech", target_is_directory=True)
     sys.path.insert(0, str(_link))
+    from conditions import CONDITIONS, degrade
+else:
+    from .conditions import CONDITIONS, degrade
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(os.environ.get("EXPRESSIVE_SPEECH_HUMAN_DEV", ROOT.parent / "shared" / "human-dev"))
@@ -194,12 +197,13 @@ def naive(gold_w, pred_w, pred_p) -> tuple[list, list]:
     return words, phones
 
 
-def align_one(u: dict, phoneset) -> tuple[list, list, float, tuple]:
-    """The tool on one utterance: words (text, start, end), phones (folded, start, end, word), wall seconds."""
+def align_one(u: dict, phoneset, wav: Path | None = None) -> tuple[list, list, float, tuple]:
+    """The tool on one utterance (its audio from ``wav`` when given): words (text, start, end), phones (folded,
+    start, end, word), wall seconds."""
     from expressive_speech.core.speech.recording import from_file
 
     t0 = time.perf_counter()
-    _, utt = from_file(u["wav"], text_file=u["txt"], phoneset=phoneset)
+    _, utt = from_file(wav or u["wav"], text_file=u["txt"], phoneset=phoneset)
     wall = time.perf_counter() - t0
     words = [(w.text, w.start, w.end) for w in utt.words]
     phones = [(fold(p.phone), p.start, p.end, p.word) for p in utt.phones]
@@ -218,11 +222,17 @@ def _summary(rows: list[dict]) -> dict:
             "zero_length_words": int(sum(r["zero"] for r in rows))}
 
 
-def run(group: str = "all", only: str | None = None, progress: bool = False) -> dict[str, dict]:
-    """Scores per group (tune, check, all) for the tool and for the naive baseline."""
+def run(group: str = "all", only: str | None = None, progress: bool = False,
+        condition: str | None = None) -> dict[str, dict]:
+    """Scores per group (tune, check, all) for the tool and for the naive baseline; each file under a recording
+    ``condition`` of tests/eval/conditions.py when given (written to a temporary file, read as a user's is)."""
+    import tempfile
+
     import soundfile
 
     from expressive_speech.core.phonemes import load_phoneset
+
+    scratch = tempfile.TemporaryDirectory(prefix="es-human-") if condition else None
 
     phoneset = load_phoneset()
     ours: dict[str, list] = {"tune": [], "check": []}
@@ -232,7 +242,12 @@ def run(group: str = "all", only: str | None = None, progress: bool = False) -> 
         gw = read_tsv(u["words"])
         gp = gold_phones(read_tsv(u["phones"]), [w[0] for w in gw])
         duration = soundfile.info(str(u["wav"])).duration
-        pw, pp, t, _ = align_one(u, phoneset)
+        wav = None
+        if scratch is not None:
+            x, sr = soundfile.read(str(u["wav"]), dtype="float32")
+            wav = Path(scratch.name) / f"{u['name']}.wav"
+            soundfile.write(str(wav), degrade(x, sr, condition), sr, subtype="PCM_16")
+        pw, pp, t, _ = align_one(u, phoneset, wav)
         wall, audio = wall + t, audio + duration
         side = "check" if u["speaker"] in CHECK_SPEAKERS else "tune"
         ours[side].append(score(gw, gp, pw, [p[:3] for p in pp], duration))
@@ -242,6 +257,8 @@ def run(group: str = "all", only: str | None = None, progress: bool = False) -> 
             r = ours[side][-1]
             print(f"{u['name']}: onset median {1000 * np.median(np.abs(r['onsets'])):.0f} ms, {t:.2f} s",
                   file=sys.stderr)
+    if scratch is not None:
+        scratch.cleanup()
     report = {}
     for side in ("tune", "check"):
         if ours[side]:
@@ -271,11 +288,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--group", choices=("tune", "check", "all"), default="all")
     p.add_argument("--only")
     p.add_argument("--json", type=Path)
+    p.add_argument("--condition", choices=CONDITIONS, help="score the files under this recording condition")
     args = p.parse_args(argv)
     if not (DATA / "MANIFEST.tsv").exists():
         print(f"no human-speech data at {DATA}: nothing to score")
         return 0
-    report = run(args.group, args.only, progress=True)
+    report = run(args.group, args.only, progress=True, condition=args.condition)
     print(format_report(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
