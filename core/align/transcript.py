@@ -21,12 +21,12 @@ ONSET_LEAD = 0.02       # s: speech after a pause starts this long before the sp
 # words below this are listed to the user: a fit no better than the worst tenth of correctly transcribed words
 # (confidence measures how well a word's audio fits its phones, not how exactly its onset is timed)
 CONFIDENCE_THRESHOLD = 0.25
-# a line whose median word confidence is below this is reported as not matching its audio: on the eval sets
-# 95 % of lines aligned to another sentence's audio fall below it, and 95 % of correct ones stay above
+# a line whose median word confidence is below this is reported as not matching its audio (eSpeak lines in three
+# voices aligned to another sentence's audio: 47 of 72 fall below it; none of 36 correct ones)
 MISMATCH_MEDIAN = 0.25
 # … or whose words are this share or more below CONFIDENCE_THRESHOLD (5 words or more): for a correct line each
 # word has a one-in-ten chance of it, so 4 of 10 happen to 1.3 % of lines, 6 of 15 to 0.2 %. Synthetic lines
-# aligned to another sentence's audio: 47 → 59 of 72 said so (3 eSpeak voices, none of 36 correct lines)
+# aligned to another sentence's audio: 47 → 59 of 72 said so
 MISMATCH_SHARE = 0.4
 # s: mapped boundaries move this much earlier. Labelled speech (Festival's diphone and HTS voices) puts a
 # boundary 7–15 ms before eSpeak's events and the spectral change; eSpeak's own renditions put it 2 ms before
