@@ -99,8 +99,9 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
 
         ff = fine_frames(samples, sample_rate)
         floor, top = levels(ff.energy) if ff.energy.size else (0.0, 0.0)
-        if top - floor >= NOISY_RANGE:
-            segs = own_closures(refine_boundaries(insert_pauses(edge_silences(segs, ff), ff), ff, place), ff)
+        segs = edge_silences(segs, ff)      # in noise too: the lead-in is the noise alone (pink, 15 dB: 3 → 2
+        if top - floor >= NOISY_RANGE:      # first words > 100 ms off, nothing else moved)
+            segs = own_closures(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
         else:
             segs = refine_boundaries(segs, ff, place, energy=False)
         return join_geminates(choose(segs, ff), ff)

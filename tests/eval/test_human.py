@@ -34,10 +34,10 @@ def test_the_groups_are_fixed_and_apart():
 
 # (onset median ms, onset p90 ms, boundaries within 20 ms, viseme agreement, first words > 100 ms off) on all 80
 # files under each recording condition (tests/eval/conditions.py) — reached: white20 7.9 / 43.7 / 83.0 % / 84.5 % / 1,
-# pink15 8.7 / 48.0 / 82.1 % / 83.9 % / 3, hum 5.1 / 31.4 / 86.7 % / 86.3 % / 1, quiet 7.7 / 42.5 / 80.0 % / 83.0 % / 0.
+# pink15 8.7 / 48.0 / 82.1 % / 84.0 % / 2, hum 5.1 / 31.4 / 86.7 % / 86.3 % / 1, quiet 7.7 / 42.5 / 80.0 % / 83.0 % / 0.
 # Before the decoder's level, its dither, the noisy-line gate and the edge silences: white20 17.0 / 77.9 / 70.3 % /
 # 76.0 % / 0, hum 5.2 / 37.2 / 85.9 % / 84.6 % / 14, quiet 12.1 / 55.5 / 71.2 % / 77.6 % / 0 with 4 zero-length words
-CONDITION_FLOORS = {"white20": (10.0, 50.0, 0.80, 0.82, 3), "pink15": (11.0, 55.0, 0.79, 0.81, 5),
+CONDITION_FLOORS = {"white20": (10.0, 50.0, 0.80, 0.82, 3), "pink15": (11.0, 55.0, 0.79, 0.81, 4),
                     "hum": (7.0, 36.0, 0.84, 0.84, 3), "quiet": (10.0, 48.0, 0.77, 0.80, 2)}
 
 
