@@ -7,12 +7,11 @@ from typing import Sequence
 
 import numpy as np
 
-from .features import speech_mask
 from .fine import MIN_PHONE, FineFrames
+from .pauses import QUIET
 from .sphinx import Segment
 
 STOPS = frozenset("b d g k p t".split())
-QUIET = 0.25            # share of the way from the line's floor to its speech level (as pauses.QUIET)
 # s: a quiet run this long inside the phone next to a stop is the stop's closure (tuning speakers: 2.5–25 ms alike;
 # onset median 5.1 → 4.8 ms, p90 27.9 → 27.2 ms, boundaries within 20 ms 86.5 → 86.9 %; check speakers unchanged)
 MIN_RUN = 0.015
@@ -31,7 +30,7 @@ def own_closures(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
     out = list(segs)
     if ff.energy.size == 0:
         return out
-    quiet = ~speech_mask(ff.energy, QUIET)
+    quiet = ~ff.loud(QUIET)          # frames quiet as a pause
     for k in range(1, len(out)):
         a, b = out[k - 1], out[k]
         if a.word is None or b.word is None or (a.phone in STOPS) == (b.phone in STOPS):

@@ -72,12 +72,14 @@ def align_english(samples: np.ndarray, sample_rate: int, script: Script, phonese
 def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg: bool = True,
            fine: bool = True) -> list[Segment]:
     """The first pass refined on the recording: phone models trained on this speaker re-segment it on 5 ms
-    frames, each boundary within the resegmenter's band of the model's; pauses it left out between words become
-    silences (core/align/pauses.py, not in a noisy recording: NOISY_RANGE); then boundaries on a 2.5 ms hop (core/align/fine.py: speech onsets and ends
-    at silences, per-transition offsets; between two phones the best of the candidates within 30 ms by
-    core/align/placement.py); the phones next to a stop kept out of its silent closure (core/align/closures.py);
-    short schwas that sound like the speaker's front vowels become ``ih`` (core/align/reduced.py); a sound two words
-    share goes to the word hand labels give it (core/align/geminates.py)."""
+    frames, each boundary within the resegmenter's band of the model's; a quiet lead-in or tail given to the edge
+    phones and pauses left out between words become silences (core/align/pauses.py); then boundaries on a 2.5 ms
+    hop (core/align/fine.py: speech onsets and ends at silences, per-transition offsets; between two phones the
+    best of the candidates within 30 ms by core/align/placement.py); the phones next to a stop kept out of its
+    silent closure (core/align/closures.py). In a noisy line (NOISY_RANGE) the pauses between words, the onsets and
+    ends and the closures are left out. Short schwas that sound like the speaker's front vowels become ``ih``
+    (core/align/reduced.py); a sound two words share goes to the word hand labels give it
+    (core/align/geminates.py)."""
     from .features import FRAME, features
     from .geminates import join_geminates
     from .resegment import resegment
@@ -99,8 +101,9 @@ def refine(samples: np.ndarray, sample_rate: int, segs: list[Segment], *, reseg:
 
         ff = fine_frames(samples, sample_rate)
         floor, top = levels(ff.energy) if ff.energy.size else (0.0, 0.0)
-        segs = edge_silences(segs, ff)      # in noise too: the lead-in is the noise alone (pink, 15 dB: 3 → 2
-        if top - floor >= NOISY_RANGE:      # first words > 100 ms off, nothing else moved)
+        # the edges in noise too: a lead-in is the noise alone (pink, 15 dB: 3 → 2 first words > 100 ms off)
+        segs = edge_silences(segs, ff)
+        if top - floor >= NOISY_RANGE:
             segs = own_closures(refine_boundaries(insert_pauses(segs, ff), ff, place), ff)
         else:
             segs = refine_boundaries(segs, ff, place, energy=False)

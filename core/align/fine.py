@@ -3,7 +3,7 @@ energy, per-transition offsets, and the largest spectral change near each bounda
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
@@ -62,6 +62,17 @@ class FineFrames:
     ceps: np.ndarray
     energy: np.ndarray
     bands: np.ndarray | None = None
+    _loud: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def loud(self, share: float) -> np.ndarray:
+        """features.speech_mask of the energy at ``share``, worked out once per share: the pauses, the line's edges
+        and the stops' closures read the same one. Callers do not write into it."""
+        mask = self._loud.get(share)
+        if mask is None:
+            from .features import speech_mask
+
+            mask = self._loud[share] = speech_mask(self.energy, share)
+        return mask
 
     def time(self, k) -> np.ndarray:
         return (np.asarray(k) * HOP + WIN / 2) / RATE

@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .fine import FineFrames
+from .placement import VOWELS
 from .sphinx import Segment
 
 # sounds that are one stretch when said twice: fricatives, nasals, liquids and glides (two stops have two releases:
@@ -17,7 +18,6 @@ SHARED = frozenset("f v th dh s z sh zh m n ng l r w y hh".split())
 SAME = {"z": "s", "zh": "sh"}
 SIBILANTS = frozenset("s z sh zh".split())
 STOPS = frozenset("t d".split())
-VOWELS = frozenset("aa ae ah ao aw ax ay eh er ey ih ix iy ow oy uh uw".split())
 # dB: a stop between two copies of a sibilant with no frame this far below the stretch's median energy has no
 # closure: it was not said ("just saw" → "jus' saw"), and the sibilant is one stretch
 CLOSURE_DIP = 10.0

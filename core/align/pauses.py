@@ -8,7 +8,6 @@ from typing import Sequence
 
 import numpy as np
 
-from .features import speech_mask
 from .fine import FineFrames
 from .sphinx import Segment
 
@@ -34,8 +33,8 @@ def insert_pauses(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
     out = list(segs)
     if ff.energy.size == 0:
         return out
-    quiet = ~speech_mask(ff.energy, QUIET)
-    hush = ~speech_mask(ff.energy, QUIET_H)
+    quiet = ~ff.loud(QUIET)
+    hush = ~ff.loud(QUIET_H)
     k = 1
     while k < len(out):
         a, b = out[k - 1], out[k]
@@ -68,7 +67,7 @@ def edge_silences(segs: Sequence[Segment], ff: FineFrames) -> list[Segment]:
     out = list(segs)
     if not out or ff.energy.size == 0:
         return out
-    loud = np.flatnonzero(speech_mask(ff.energy, QUIET))
+    loud = np.flatnonzero(ff.loud(QUIET))
     if loud.size == 0:
         return out
     first = out[0]

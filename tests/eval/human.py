@@ -65,7 +65,8 @@ def same(a: str, b: str) -> bool:
     return a == b or (a == "dx" and b in ("t", "d")) or (b == "dx" and a in ("t", "d"))
 
 
-def gold_phones(rows: list[tuple[float, float, str]], word_starts: Sequence[float] = ()) -> list[tuple[str, float, float]]:
+def gold_phones(rows: list[tuple[float, float, str]],
+                word_starts: Sequence[float] = ()) -> list[tuple[str, float, float]]:
     """TIMIT rows → folded (phone, start, end): a closure followed by its stop starts that stop, an unreleased
     closure is its stop, a glottal stop q gives its time to the phone after when it starts a word (``word_starts``,
     as ../shared/tools/score_human.py does), else to the phone before."""

@@ -54,7 +54,8 @@ def test_noisy_humming_and_quiet_takes(condition):
 
 
 def test_a_glottal_stop_goes_where_the_official_scorer_puts_it():
-    # "water [q] all": the q starts the word "all" → the vowel after it; "suit [q]": it ends a word → the phone before
+    # "water [q] all": the q starts the word "all" → the vowel after it; "suit [q]": it ends a word → the phone
+    # before
     rows = [(0.0, 0.1, "er"), (0.1, 0.2, "q"), (0.2, 0.3, "ao"), (0.3, 0.4, "ux"), (0.4, 0.5, "q"), (0.5, 0.6, "ix")]
     assert gold_phones(list(rows), word_starts=[0.1, 0.5]) == [
         ("er", 0.0, 0.1), ("aa", 0.1, 0.3), ("uw", 0.3, 0.5), ("ih", 0.5, 0.6)]
